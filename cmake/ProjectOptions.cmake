@@ -9,6 +9,11 @@ add_library(robodance_warnings INTERFACE)
 target_compile_options(robodance_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
   $<$<BOOL:${ROBODANCE_WERROR}>:-Werror>)
 
+# No code of ours reads errno after a math call; without this flag GCC must
+# keep every std::sqrt scalar (a branch to set errno), which stops the
+# simulator's servo loop from vectorising (src/robot/kinematic_backend.cpp).
+add_compile_options(-fno-math-errno)
+
 if(ROBODANCE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

@@ -18,6 +18,42 @@ constexpr double kTimeEpsilon = 1e-9;
 constexpr double kSnapRad = 1e-7;
 constexpr double kSnapRadPerS = 1e-6;
 
+/// One servo step of n joints (see the header's tracker). Branch-free, with
+/// restrict-qualified parameters (GCC honours restrict on parameters), so
+/// that the compiler runs it two joints at a time: this loop is most of a
+/// learning move's cost.
+void servo_joints(int n, double kp, double dt, double* __restrict q, double* __restrict qd,
+                  const double* __restrict rr, const double* __restrict ff, const double* __restrict am,
+                  const double* __restrict vm, const double* __restrict lo, const double* __restrict hi) {
+  const double inv_dt = 1.0 / dt, half_dt2 = 0.5 * dt * dt;
+  // By value, no short-circuits: what the vectoriser can turn into min/max/blend.
+  const auto lo_of = [](double x, double y) { return x < y ? x : y; };
+  const auto hi_of = [](double x, double y) { return x > y ? x : y; };
+  for (int i = 0; i < n; ++i) {
+    const double r = rr[i], vff = ff[i], a = am[i], q0 = q[i], qd0 = qd[i];
+    const double e = r - q0;
+    const double ae = std::abs(e);
+    // Linear near the command, the braking curve sqrt(2 a |e|) farther out:
+    // the smaller of the two is the linear one exactly when |e| < 2 a / kp^2.
+    const double fb = lo_of(kp * ae, std::sqrt(2.0 * a * ae));
+    double v_des = hi_of(lo_of(vff + std::copysign(fb, e), vm[i]), -vm[i]);
+    // Brake in time for the joint limits: |v| <= sqrt(2 a room) towards each.
+    v_des = lo_of(v_des, std::sqrt(2.0 * a * hi_of(0.0, hi[i] - q0)));
+    v_des = hi_of(v_des, -std::sqrt(2.0 * a * hi_of(0.0, q0 - lo[i])));
+    const double acc = hi_of(lo_of((v_des - qd0) * inv_dt, a), -a);
+    double q1 = q0 + qd0 * dt + acc * half_dt2;
+    double qd1 = qd0 + acc * dt;
+    const bool snap = (vff == 0.0) & (std::abs(r - q1) < kSnapRad) & (std::abs(qd1) < kSnapRadPerS);
+    q1 = snap ? r : q1;
+    qd1 = snap ? 0.0 : qd1;
+    // Discrete braking can leave a hair of overshoot: the joint stops at its limit.
+    qd1 = q1 > hi[i] ? lo_of(qd1, 0.0) : qd1;
+    qd1 = q1 < lo[i] ? hi_of(qd1, 0.0) : qd1;
+    q[i] = hi_of(lo_of(q1, hi[i]), lo[i]);
+    qd[i] = qd1;
+  }
+}
+
 }  // namespace
 
 KinematicBackend::KinematicBackend(Model model, const KinematicConfig& cfg) : model_(std::move(model)), cfg_(cfg) {
@@ -118,6 +154,12 @@ MoveResult KinematicBackend::execute(const MoveCommand& cmd) {
   MoveCommand stamped = cmd;
   stamped.start_s = start;
   active_ = commanded_trajectory(model_, q_, stamped, cfg_.goal_points, cfg_.jtas);
+  // Asked at every servo step: kept rather than recomputed from the goals.
+  tolerance_end_all_s_ = active_.tolerance_end_s();
+  for (int a = 0; a < kArms; ++a)
+    tolerance_end_s_[std::size_t(a)] = arm_end_[std::size_t(a)] > arm_begin_[std::size_t(a)]
+                                           ? active_.tolerance_end_s(arm_begin_[std::size_t(a)])
+                                           : tolerance_end_all_s_;
   has_active_ = true;
   aborted_ = {false, false};
   tick_ = -2;
@@ -161,7 +203,12 @@ void KinematicBackend::check_path_tolerance(std::string& fault) {
   const double tol = cfg_.jtas.path_tolerance_rad;
   for (int a = 0; a < kArms; ++a) {
     if (aborted_[std::size_t(a)] || arm_end_[std::size_t(a)] == arm_begin_[std::size_t(a)]) continue;
-    if (clock_s_ > active_.tolerance_end_s(arm_begin_[std::size_t(a)])) continue;
+    if (clock_s_ > tolerance_end_s_[std::size_t(a)]) continue;
+    // The common case, every joint within the tolerance, without a branch per joint.
+    bool all_within = true;
+    for (int i = arm_begin_[std::size_t(a)]; i < arm_end_[std::size_t(a)]; ++i)
+      all_within &= std::abs(r_[std::size_t(i)] - q_[i]) < tol;
+    if (all_within) continue;
     for (int i = arm_begin_[std::size_t(a)]; i < arm_end_[std::size_t(a)]; ++i) {
       const double err = r_[std::size_t(i)] - q_[i];
       if (std::abs(err) < tol) continue;
@@ -182,50 +229,13 @@ void KinematicBackend::check_path_tolerance(std::string& fault) {
 }
 
 void KinematicBackend::servo_step(double dt) {
-  const int n = model_.nq();
-  const double kp = cfg_.position_gain_per_s;
-  const double inv_dt = 1.0 / dt;
-  double* q = q_.data();
-  double* qd = qdot_.data();
-  for (int i = 0; i < n; ++i) {
-    const std::size_t u = std::size_t(i);
-    const double r = r_[u];
-    const double vff = v_ff_[u];
-    const double e = r - q[i];
-    if (e == 0.0 && qd[i] == 0.0 && vff == 0.0) continue;  // at rest on its command: the step changes nothing
-    const double a = a_max_[u];
-    const double vmax = v_max_[u];
-    const double ae = std::abs(e);
-    // Linear near the command, the braking curve sqrt(2 a |e|) farther out
-    // (kp |e| < sqrt(2 a |e|) exactly when |e| < 2 a / kp^2).
-    const double fb = ae * kp * kp < 2.0 * a ? kp * ae : std::sqrt(2.0 * a * ae);
-    double v_des = std::clamp(vff + std::copysign(fb, e), -vmax, vmax);
-    // Brake in time for the joint limits.
-    const double room_up = std::max(0.0, upper_[u] - q[i]);
-    const double room_down = std::max(0.0, q[i] - lower_[u]);
-    if (v_des > 0.0 && v_des * v_des > 2.0 * a * room_up) v_des = std::sqrt(2.0 * a * room_up);
-    if (v_des < 0.0 && v_des * v_des > 2.0 * a * room_down) v_des = -std::sqrt(2.0 * a * room_down);
-    const double acc = std::clamp((v_des - qd[i]) * inv_dt, -a, a);
-    q[i] += qd[i] * dt + 0.5 * acc * dt * dt;
-    qd[i] += acc * dt;
-    if (vff == 0.0 && std::abs(r - q[i]) < kSnapRad && std::abs(qd[i]) < kSnapRadPerS) {
-      q[i] = r;
-      qd[i] = 0.0;
-    }
-    // Discrete braking can leave a hair of overshoot: the joint stops at its limit.
-    if (q[i] > upper_[u]) {
-      q[i] = upper_[u];
-      qd[i] = std::min(qd[i], 0.0);
-    } else if (q[i] < lower_[u]) {
-      q[i] = lower_[u];
-      qd[i] = std::max(qd[i], 0.0);
-    }
-  }
+  servo_joints(model_.nq(), cfg_.position_gain_per_s, dt, q_.data(), qdot_.data(), r_.data(), v_ff_.data(),
+               a_max_.data(), v_max_.data(), lower_.data(), upper_.data());
 }
 
 void KinematicBackend::advance_to(Seconds t_end, std::vector<JointSample>* trace, std::string& fault) {
   while (clock_s_ < t_end - kTimeEpsilon) {
-    if (has_active_ && clock_s_ > active_.tolerance_end_s() + kTimeEpsilon) {
+    if (has_active_ && clock_s_ > tolerance_end_all_s_ + kTimeEpsilon) {
       // The goal is over: the server holds its last point (aborted arms where they stopped).
       const JointVector& last = active_.final_positions();
       for (int a = 0; a < kArms; ++a)

@@ -23,19 +23,16 @@ void Model::check_within_limits(const JointVector& q, const std::string& what, d
   }
   for (int i = 0; i < nq(); ++i) {
     const JointLimits& l = limits(i);
+    if (std::isfinite(q[i]) && q[i] >= l.lower - slack && q[i] <= l.upper + slack) continue;
+    // Only a violation pays for the message (this runs for every move command).
     std::ostringstream m;
-    if (!std::isfinite(q[i])) {
+    if (!std::isfinite(q[i]))
       m << "joint " << joint(i).name << " is not a finite number";
-      throw Error(what, m.str());
-    }
-    if (q[i] < l.lower - slack) {
+    else if (q[i] < l.lower - slack)
       m << "joint " << joint(i).name << " = " << q[i] << " is below its limit " << l.lower;
-      throw Error(what, m.str());
-    }
-    if (q[i] > l.upper + slack) {
+    else
       m << "joint " << joint(i).name << " = " << q[i] << " is above its limit " << l.upper;
-      throw Error(what, m.str());
-    }
+    throw Error(what, m.str());
   }
 }
 

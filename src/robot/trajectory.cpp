@@ -15,6 +15,19 @@ const char* const kWhat = "trajectory";
 // exactly on t must count as passed despite rounding.
 constexpr double kTickEpsilon = 1e-9;
 
+/// out[j] = cubic_j(u) for the m joints of a segment whose
+/// coefficients are stored c0[0..m) c1[0..m) c2[0..m) c3[0..m). Restrict on
+/// parameters lets the compiler evaluate two joints at a time without
+/// run-time alias checks (a tick evaluates every joint).
+void cubic_rows(std::size_t m, double u, const double* __restrict c, double* __restrict out) {
+  for (std::size_t j = 0; j < m; ++j) out[j] = c[j] + u * (c[m + j] + u * (c[2 * m + j] + u * c[3 * m + j]));
+}
+
+/// out[j] = scale * d cubic_j / du at u (the same layout).
+void cubic_derivative_rows(std::size_t m, double u, double scale, const double* __restrict c, double* __restrict out) {
+  for (std::size_t j = 0; j < m; ++j) out[j] = (c[m + j] + u * (2.0 * c[2 * m + j] + 3.0 * u * c[3 * m + j])) * scale;
+}
+
 }  // namespace
 
 std::vector<double> de_boor_control_points(const std::vector<double>& x) {
@@ -145,14 +158,16 @@ void CommandedTrajectory::add_group(int begin, const JointVector& current, std::
         x[k] = dim == 0 ? g.points[k].positions[j] : g.points[k].velocities[j];
       const std::vector<double> b = bezier_coefficients(x, de_boor_control_points(x));
       // Stored in the power basis c0 + c1 u + c2 u^2 + c3 u^3 (the same cubic),
-      // which costs three multiply-adds to evaluate at every tick.
-      double* c = &g.coeffs[std::size_t((dim * g.count + j) * n_seg * 4)];
+      // which costs three multiply-adds to evaluate at every tick, with the
+      // joints innermost so that a tick evaluates all joints at once.
       for (int k = 0; k < n_seg; ++k) {
         const double* bk = &b[std::size_t(4 * k)];
-        c[4 * k + 0] = bk[0];
-        c[4 * k + 1] = 3.0 * (bk[1] - bk[0]);
-        c[4 * k + 2] = 3.0 * (bk[2] - 2.0 * bk[1] + bk[0]);
-        c[4 * k + 3] = bk[3] - 3.0 * bk[2] + 3.0 * bk[1] - bk[0];
+        double* c = &g.coeffs[std::size_t(((dim * n_seg + k) * 4) * g.count + j)];
+        const std::size_t stride = std::size_t(g.count);
+        c[0] = bk[0];
+        c[stride] = 3.0 * (bk[1] - bk[0]);
+        c[2 * stride] = 3.0 * (bk[2] - 2.0 * bk[1] + bk[0]);
+        c[3 * stride] = bk[3] - 3.0 * bk[2] + 3.0 * bk[1] - bk[0];
       }
     }
   }
@@ -193,16 +208,13 @@ void CommandedTrajectory::eval(double tau, double* q, double* qdot) const {
     const double span = g.times[std::size_t(seg + 1)] - g.times[std::size_t(seg)];
     const double u = std::clamp((tau - g.times[std::size_t(seg)]) / span, 0.0, 1.0);
     const double inv_span = 1.0 / span;
-    for (int j = 0; j < g.count; ++j) {
-      const double* c = &g.coeffs[std::size_t((j * n_seg + seg) * 4)];
-      gq[j] = c[0] + u * (c[1] + u * (c[2] + u * c[3]));
-      if (g.has_velocities) {
-        const double* cv = &g.coeffs[std::size_t(((g.count + j) * n_seg + seg) * 4)];
-        gv[j] = cv[0] + u * (cv[1] + u * (cv[2] + u * cv[3]));
-      } else {
-        gv[j] = (c[1] + u * (2.0 * c[2] + 3.0 * u * c[3])) * inv_span;
-      }
-    }
+    const std::size_t m = std::size_t(g.count);
+    const double* c = &g.coeffs[std::size_t(seg) * 4 * m];
+    cubic_rows(m, u, c, gq);
+    if (g.has_velocities)
+      cubic_rows(m, u, &g.coeffs[std::size_t(n_seg + seg) * 4 * m], gv);
+    else
+      cubic_derivative_rows(m, u, inv_span, c, gv);
   }
 }
 

@@ -99,6 +99,8 @@ class KinematicBackend final : public Backend {
   double record_hz_ = 0.0;
   CommandedTrajectory active_;   ///< the goal in force (empty: holding hold_)
   bool has_active_ = false;
+  Seconds tolerance_end_all_s_ = 0.0;               ///< active_.tolerance_end_s()
+  std::array<Seconds, kArms> tolerance_end_s_{};    ///< ... of each arm's goal
   std::array<bool, kArms> aborted_{false, false};
   JointVector hold_;             ///< commanded position when no goal (or an aborted arm's) is in force
   // The command in force (scratch, no allocation per step).

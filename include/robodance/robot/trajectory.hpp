@@ -94,7 +94,7 @@ class CommandedTrajectory {
     bool has_velocities = false;
     std::vector<TrajectoryPoint> points;
     std::vector<double> times;     ///< time_from_start of each point
-    std::vector<double> coeffs;    ///< each segment's cubic in the power basis [dim][joint][segment][4], dim 0 positions, 1 velocities
+    std::vector<double> coeffs;    ///< each segment's cubic in the power basis [dim][segment][4][joint], dim 0 positions, 1 velocities
   };
   void add_group(int begin, const JointVector& current, std::vector<TrajectoryPoint> goal);
   void eval(double tau, double* q, double* qdot) const;

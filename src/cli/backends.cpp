@@ -34,6 +34,19 @@ std::unique_ptr<robot::Backend> make_backend(const std::string& name, const robo
 
 std::unique_ptr<robot::Backend> make_backend(const std::string& name) { return make_backend(name, robot::baxter()); }
 
+bool tie_real_time_clock(robot::Backend& backend, std::function<Seconds()> clock_s) {
+#ifdef ROBODANCE_HAVE_ROS
+  if (auto* ros = dynamic_cast<robot::RosBackend*>(&backend)) {
+    ros->set_clock(std::move(clock_s));
+    return true;
+  }
+#else
+  (void)backend;
+  (void)clock_s;
+#endif
+  return false;
+}
+
 std::string backend_names() {
   std::string names = "kinematic";
 #ifdef ROBODANCE_HAVE_MUJOCO

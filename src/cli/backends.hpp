@@ -1,5 +1,6 @@
 // The robot backends the command can drive, by name.
 #pragma once
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -23,5 +24,11 @@ std::unique_ptr<robot::Backend> make_backend(const std::string& name, const robo
 /// The same for Baxter.
 std::unique_ptr<robot::Backend> make_backend(const std::string& name);
 std::string backend_names();
+
+/// For a backend whose moves take real time (the real robot): ties its clock
+/// to `clock_s` (e.g. the live stream's time, so a move stamped at a beat's
+/// stream time starts when that audio is heard) and returns true. False,
+/// and nothing done, for a simulator (its clock is the commands' own).
+bool tie_real_time_clock(robot::Backend& backend, std::function<Seconds()> clock_s);
 
 }  // namespace robodance::cli

@@ -1,11 +1,13 @@
 // robodance live: beats of music as it plays (a capture device, a pipe, a
 // file at real speed), tempo changes, and optionally a dance on a backend.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <ctime>
 #include <iostream>
 #include <memory>
+#include <mutex>
 #include <optional>
 
 #include "backends.hpp"
@@ -54,6 +56,36 @@ class StopOnSignal {
  private:
   void (*old_int_)(int) = SIG_DFL;
   void (*old_term_)(int) = SIG_DFL;
+};
+
+// The stream's time as the robot should see it: the audio pushed so far,
+// advanced with the wall clock between blocks (by at most kMaxAhead_s: a
+// stream that stops stops the clock, which a waiting move then reports),
+// and after the end of the stream running on with the wall clock, so that
+// the move in flight ends normally. Read from the dancer's thread.
+class StreamClock {
+ public:
+  void pushed(Seconds stream_s) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stream_s_ = stream_s;
+    at_ = std::chrono::steady_clock::now();
+  }
+  void ended() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ended_ = true;
+  }
+  Seconds now_s() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const double since = std::chrono::duration<double>(std::chrono::steady_clock::now() - at_).count();
+    return stream_s_ + (ended_ ? since : std::min(since, kMaxAhead_s));
+  }
+
+ private:
+  static constexpr double kMaxAhead_s = 0.1;
+  mutable std::mutex mutex_;
+  Seconds stream_s_ = 0.0;
+  std::chrono::steady_clock::time_point at_ = std::chrono::steady_clock::now();
+  bool ended_ = false;
 };
 
 audio::LiveInputOptions input_options(const LiveOptions& o) {
@@ -107,9 +139,13 @@ void run_live(const LiveOptions& o) {
     session.add_listener(log.get());
   }
   std::unique_ptr<dance::LiveDancer> dancer;
+  StreamClock stream_clock;
   if (o.dance) {
     dancer = std::make_unique<dance::LiveDancer>(*backend, *poses, dance::LiveDanceConfig{});
-    session.set_dancer(dancer.get());
+    // A real robot runs on the stream's clock, its moves on a thread of their
+    // own (each takes 4 beats of real time; the audio must not wait for it).
+    const bool real_time = tie_real_time_clock(*backend, [&stream_clock] { return stream_clock.now_s(); });
+    session.set_dancer(dancer.get(), real_time);
     if (o.precompute) {
       std::vector<dance::LiveListener*> listeners{&console};
       if (log) listeners.push_back(log.get());
@@ -130,13 +166,22 @@ void run_live(const LiveOptions& o) {
   const auto wall0 = std::chrono::steady_clock::now();
   std::string failure;
   try {
-    for (auto block = input->next(); !block.empty() && !g_stop.load(); block = input->next()) session.push(block);
+    for (auto block = input->next(); !block.empty() && !g_stop.load(); block = input->next()) {
+      session.push(block);
+      stream_clock.pushed(session.time_s());
+    }
   } catch (const Error& e) {
     failure = e.what();  // the input stopped or broke: end the session cleanly first
     if (log) log->on_warning(session.time_s(), failure);  // the console gets it below, once
     if (o.format == "json") console.on_warning(session.time_s(), failure);
   }
-  session.finish();
+  stream_clock.ended();
+  try {
+    session.finish();
+  } catch (const Error& e) {
+    // The robot faulted on its last move: after the session's end line.
+    if (failure.empty()) failure = e.what();
+  }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   const double cpu_s = double(std::clock() - cpu0) / CLOCKS_PER_SEC;
   const audio::LiveStats st = input->stats();

@@ -2,7 +2,9 @@
 // and in order, tempo changes, and the dancer fed with every beat.
 #include <cmath>
 #include <cstdio>
+#include <exception>
 
+#include "live_dancer_thread.hpp"
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
 
@@ -22,6 +24,7 @@ struct LiveSession::Impl {
   beat::DaviesTracker tracker;
   std::vector<LiveListener*> listeners;
   LiveDancer* dancer = nullptr;
+  std::unique_ptr<LiveDancerThread> dancer_thread;  // set_dancer(.., true)
   std::vector<float> hop;        // the hop being filled
   std::size_t hop_fill = 0;
   std::int64_t samples = 0;      // pushed
@@ -45,7 +48,8 @@ struct LiveSession::Impl {
       ++beats;
       const LiveBeat beat{b.time_s, b.bpm, b.confidence, now_s()};
       for (LiveListener* l : listeners) l->on_beat(beat);
-      if (dancer) dancer->on_beat(beat, listeners);
+      if (dancer_thread) dancer_thread->post(beat);
+      else if (dancer) dancer->on_beat(beat, listeners);
     }
   }
 
@@ -58,7 +62,8 @@ struct LiveSession::Impl {
     const LiveTempo t{a.time_s, reported_bpm, a.bpm, a.state, a.meter};
     reported_bpm = a.bpm;
     for (LiveListener* l : listeners) l->on_tempo(t);
-    if (dancer) dancer->on_tempo(t, listeners);
+    if (dancer_thread) dancer_thread->post(t);
+    else if (dancer) dancer->on_tempo(t, listeners);
   }
 };
 
@@ -68,7 +73,11 @@ LiveSession::~LiveSession() = default;
 void LiveSession::add_listener(LiveListener* listener) {
   if (listener) impl_->listeners.push_back(listener);
 }
-void LiveSession::set_dancer(LiveDancer* dancer) { impl_->dancer = dancer; }
+void LiveSession::set_dancer(LiveDancer* dancer, bool own_thread) {
+  impl_->dancer_thread.reset();
+  impl_->dancer = dancer;
+  if (dancer && own_thread) impl_->dancer_thread = std::make_unique<LiveDancerThread>(*dancer);
+}
 
 void LiveSession::push(std::span<const float> mono) {
   Impl& s = *impl_;
@@ -86,6 +95,7 @@ void LiveSession::push(std::span<const float> mono) {
       s.handle(s.tracker.push_audio(s.hop));
     }
   }
+  if (s.dancer_thread) s.dancer_thread->drain(s.listeners);
 }
 
 void LiveSession::finish() {
@@ -93,8 +103,18 @@ void LiveSession::finish() {
   if (s.finished) return;
   s.finished = true;
   s.handle(s.tracker.finish());
-  if (s.dancer) s.dancer->wait_for_learning(s.listeners);  // every learned event reaches the log
+  // Every move and learned event reaches the log before its end line, even
+  // when the dancer's backend faulted (rethrown after the end line).
+  std::exception_ptr error;
+  try {
+    if (s.dancer_thread) s.dancer_thread->finish(s.listeners);
+    else if (s.dancer) s.dancer->wait_for_learning(s.listeners);
+  } catch (const std::exception& e) {
+    error = std::current_exception();
+    for (LiveListener* l : s.listeners) l->on_warning(s.now_s(), e.what());
+  }
   for (LiveListener* l : s.listeners) l->on_end(s.now_s());
+  if (error) std::rethrow_exception(error);
 }
 
 void LiveSession::warn(const std::string& message) {

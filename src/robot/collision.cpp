@@ -120,8 +120,8 @@ std::optional<Contact> check(const Model& model, const JointVector& q, const Col
 }
 
 /// One arm's link frames and placed capsules at the current path sample,
-/// computed only as far as the due pairs need them. Same products, in the same
-/// order, as arm_link_placements() and place_arm(): the values are bit-identical.
+/// computed only as far as the due pairs need them. Same joint_frame() products,
+/// in the same order, as arm_link_placements() and place_arm(): the values are bit-identical.
 struct LazyArm {
   const ArmChain* chain = nullptr;
   int offset = 0;
@@ -165,7 +165,7 @@ struct LazyArm {
     for (; frames_done <= link; ++frames_done) {
       const Joint& j = chain->joints[std::size_t(frames_done)];
       const Eigen::Isometry3d& t = frames_done > 0 ? frames[std::size_t(frames_done - 1)] : chain->mount;
-      frames[std::size_t(frames_done)] = t * j.origin * Eigen::AngleAxisd(q[offset + frames_done], j.axis);
+      frames[std::size_t(frames_done)] = joint_frame(t, j, q[offset + frames_done]);
     }
     return frames[std::size_t(link)];
   }
@@ -176,7 +176,7 @@ struct LazyArm {
     for (; frames_done <= p.link; ++frames_done) {
       const Joint& j = chain->joints[std::size_t(frames_done)];
       const Eigen::Isometry3d& t = frames_done > 0 ? frames[std::size_t(frames_done - 1)] : chain->mount;
-      frames[std::size_t(frames_done)] = t * j.origin * Eigen::AngleAxisd(q[offset + frames_done], j.axis);
+      frames[std::size_t(frames_done)] = joint_frame(t, j, q[offset + frames_done]);
     }
     const Eigen::Isometry3d& f = frames[std::size_t(p.link)];
     const Capsule& c = *capsule[std::size_t(cap)];
@@ -391,11 +391,10 @@ std::optional<Contact> find_collision(const Model& model, const JointVector& q, 
   return check(model, q, cfg, s);
 }
 
-std::optional<Contact> find_path_collision(const Model& model, const JointVector& q0, const JointVector& q1,
-                                           const CollisionConfig& cfg) {
-  if (q0.size() != model.nq() || q1.size() != model.nq())
-    throw Error("path collision check", "expected " + std::to_string(model.nq()) + " joint angles at both ends");
-  if (!(cfg.path_step_rad > 0.0)) throw Error("path collision check", "path_step_rad must be positive");
+namespace {
+
+std::optional<Contact> sampled_straight_path(const Model& model, const JointVector& q0, const JointVector& q1,
+                                             const CollisionConfig& cfg) {
   const JointVector dq = q1 - q0;
   const double span = dq.cwiseAbs().maxCoeff();
   if (!std::isfinite(span)) throw Error("path collision check", "joint angles must be finite");
@@ -404,6 +403,24 @@ std::optional<Contact> find_path_collision(const Model& model, const JointVector
   for (int k = 0; k <= steps; ++k) progress[std::size_t(k)].fill(double(k) / steps);
   return find_sampled_path_collision(model, q0, q1, progress,
                                      [&](int k, JointVector& q) { q = q0 + (double(k) / steps) * dq; }, cfg);
+}
+
+}  // namespace
+
+std::optional<Contact> find_path_collision(const Model& model, const JointVector& q0, const JointVector& q1,
+                                           const CollisionConfig& cfg) {
+  if (q0.size() != model.nq() || q1.size() != model.nq())
+    throw Error("path collision check", "expected " + std::to_string(model.nq()) + " joint angles at both ends");
+  if (!(cfg.path_step_rad > 0.0)) throw Error("path collision check", "path_step_rad must be positive");
+  if (!std::lexicographical_compare(q1.begin(), q1.end(), q0.begin(), q0.end()))
+    return sampled_straight_path(model, q0, q1, cfg);
+  // Sampled from q1, the verdict is the one q1 -> q0 gets; a contact is then
+  // looked for from q0, whose first one the caller wants (should rounding find
+  // none that way, the one from q1 stands: the verdict is the canonical one's).
+  std::optional<Contact> canonical = sampled_straight_path(model, q1, q0, cfg);
+  if (!canonical) return std::nullopt;
+  std::optional<Contact> first = sampled_straight_path(model, q0, q1, cfg);
+  return first ? first : canonical;
 }
 
 }  // namespace robodance::robot

@@ -202,6 +202,16 @@ const std::optional<Contact>& PathMemo::check(const JointVector& from, const Joi
     ++hits_;
     return it->second;
   }
+  // Equal profiles sweep the straight path, whose verdict is the same both
+  // ways to the bit (find_path_collision): the way back's "free" answers this
+  // one. (A contact is looked for again: the first one depends on the direction.)
+  if (profile_s[0] == profile_s[1]) {
+    const auto back = memo_.find(key_of(target, from, profile_s));
+    if (back != memo_.end() && !back->second) {
+      ++hits_;
+      return back->second;
+    }
+  }
   return memo_.emplace(std::move(key), find_move_collision(model_, from, target, profile_s, cfg_)).first->second;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "robodance/error.hpp"
@@ -18,28 +19,53 @@ constexpr double kTimeEpsilon = 1e-9;
 constexpr double kSnapRad = 1e-7;
 constexpr double kSnapRadPerS = 1e-6;
 
-/// One servo step of n joints (see the header's tracker). Branch-free, with
-/// restrict-qualified parameters (GCC honours restrict on parameters), so
-/// that the compiler runs it two joints at a time: this loop is most of a
-/// learning move's cost.
-void servo_joints(int n, double kp, double dt, double* __restrict q, double* __restrict qd,
-                  const double* __restrict rr, const double* __restrict ff, const double* __restrict am,
-                  const double* __restrict vm, const double* __restrict lo, const double* __restrict hi) {
+/// One servo step of n joints (see the header's tracker) from q, qd into
+/// q1, qd1, in one of two variants of the same law (below); returns how many
+/// joints start the step at least their tolerance away from their command
+/// (the path tolerance check, fused in: it reads the same error).
+///
+/// Branch-free loops over restrict-qualified parameters (GCC honours restrict
+/// on parameters), which the compiler runs two joints at a time; on a CPU with
+/// AVX2 a clone runs four: the same operations without FMA (not enabled here,
+/// and ISO C++ does not contract a*b+c), so its results are bit-identical.
+template <bool kRoots>
+int servo_law(int n, double kp, double dt, const double* __restrict q, const double* __restrict qd,
+              double* __restrict q_out, double* __restrict qd_out, const double* __restrict rr,
+              const double* __restrict ff, const double* __restrict am, const double* __restrict vm,
+              const double* __restrict lo, const double* __restrict hi, const double* __restrict tol,
+              bool* __restrict roots_needed) {
   const double inv_dt = 1.0 / dt, half_dt2 = 0.5 * dt * dt;
   // By value, no short-circuits: what the vectoriser can turn into min/max/blend.
   const auto lo_of = [](double x, double y) { return x < y ? x : y; };
   const auto hi_of = [](double x, double y) { return x > y ? x : y; };
+  // fl(y * y) <= fl(X) (1 - kRootMargin) implies y <= sqrt(X) despite the
+  // rounding of the products (~1e-16 each): then min(y, sqrt(X)) is y.
+  constexpr double kRootMargin = 1e-12;
+  // Doubles, not ints: an int sum beside the doubles stops the vectoriser.
+  double outside = 0.0, roots = 0.0;
   for (int i = 0; i < n; ++i) {
     const double r = rr[i], vff = ff[i], a = am[i], q0 = q[i], qd0 = qd[i];
     const double e = r - q0;
     const double ae = std::abs(e);
-    // Linear near the command, the braking curve sqrt(2 a |e|) farther out:
-    // the smaller of the two is the linear one exactly when |e| < 2 a / kp^2.
-    const double fb = lo_of(kp * ae, std::sqrt(2.0 * a * ae));
+    outside += ae < tol[i] ? 0.0 : 1.0;
+    // Linear near the command, the braking curve sqrt(2 a |e|) farther out.
+    const double lin = kp * ae, x_fb = 2.0 * a * ae;
+    double fb = lin;
+    if constexpr (kRoots) fb = lo_of(lin, std::sqrt(x_fb));
     double v_des = hi_of(lo_of(vff + std::copysign(fb, e), vm[i]), -vm[i]);
     // Brake in time for the joint limits: |v| <= sqrt(2 a room) towards each.
-    v_des = lo_of(v_des, std::sqrt(2.0 * a * hi_of(0.0, hi[i] - q0)));
-    v_des = hi_of(v_des, -std::sqrt(2.0 * a * hi_of(0.0, q0 - lo[i])));
+    const double x_hi = 2.0 * a * hi_of(0.0, hi[i] - q0), x_lo = 2.0 * a * hi_of(0.0, q0 - lo[i]);
+    if constexpr (kRoots) {
+      v_des = lo_of(v_des, std::sqrt(x_hi));
+      v_des = hi_of(v_des, -std::sqrt(x_lo));
+    } else {
+      // Moving away from a limit, or slowly enough for it, the root changes nothing.
+      const double v2 = v_des * v_des;
+      const double hi_fast = v2 <= x_hi * (1.0 - kRootMargin) ? 0.0 : 1.0;
+      const double lo_fast = v2 <= x_lo * (1.0 - kRootMargin) ? 0.0 : 1.0;
+      const double fb_fast = lin * lin <= x_fb * (1.0 - kRootMargin) ? 0.0 : 1.0;
+      roots += fb_fast + (v_des > 0.0 ? hi_fast : lo_fast);  // v_des = 0 passes either test
+    }
     const double acc = hi_of(lo_of((v_des - qd0) * inv_dt, a), -a);
     double q1 = q0 + qd0 * dt + acc * half_dt2;
     double qd1 = qd0 + acc * dt;
@@ -49,9 +75,29 @@ void servo_joints(int n, double kp, double dt, double* __restrict q, double* __r
     // Discrete braking can leave a hair of overshoot: the joint stops at its limit.
     qd1 = q1 > hi[i] ? lo_of(qd1, 0.0) : qd1;
     qd1 = q1 < lo[i] ? hi_of(qd1, 0.0) : qd1;
-    q[i] = hi_of(lo_of(q1, hi[i]), lo[i]);
-    qd[i] = qd1;
+    q_out[i] = hi_of(lo_of(q1, hi[i]), lo[i]);
+    qd_out[i] = qd1;
   }
+  if (!kRoots) *roots_needed = roots > 0.0;
+  return int(outside);
+}
+
+/// Most of a learning move's cost is this step, and most of that was three
+/// square roots per joint that seldom decide anything: the braking curve
+/// sqrt(2 a |e|) only far from the command, the limit braking sqrt(2 a room)
+/// only when heading fast for a limit. The law runs without them first and
+/// knows (conservatively) whether one would have mattered; only then is the
+/// step taken again with every root. Bit-identical to always taking them:
+/// where a root is skipped, the min it enters provably returns its other argument.
+[[gnu::target_clones("avx2", "default"), gnu::flatten]] int servo_joints(
+    int n, double kp, double dt, const double* __restrict q, const double* __restrict qd, double* __restrict q_out,
+    double* __restrict qd_out, const double* __restrict rr, const double* __restrict ff,
+    const double* __restrict am, const double* __restrict vm, const double* __restrict lo,
+    const double* __restrict hi, const double* __restrict tol) {
+  bool roots = false;
+  const int outside = servo_law<false>(n, kp, dt, q, qd, q_out, qd_out, rr, ff, am, vm, lo, hi, tol, &roots);
+  if (!roots) return outside;
+  return servo_law<true>(n, kp, dt, q, qd, q_out, qd_out, rr, ff, am, vm, lo, hi, tol, nullptr);
 }
 
 }  // namespace
@@ -83,6 +129,9 @@ KinematicBackend::KinematicBackend(Model model, const KinematicConfig& cfg) : mo
   hold_ = q_;
   r_.assign(std::size_t(n), 0.0);
   v_ff_.assign(std::size_t(n), 0.0);
+  tolerance_.assign(std::size_t(n), std::numeric_limits<double>::infinity());
+  q_next_ = JointVector::Zero(n);
+  qdot_next_ = JointVector::Zero(n);
 }
 
 void KinematicBackend::go_to(const JointVector& q) {
@@ -228,9 +277,33 @@ void KinematicBackend::check_path_tolerance(std::string& fault) {
   }
 }
 
-void KinematicBackend::servo_step(double dt) {
-  servo_joints(model_.nq(), cfg_.position_gain_per_s, dt, q_.data(), qdot_.data(), r_.data(), v_ff_.data(),
-               a_max_.data(), v_max_.data(), lower_.data(), upper_.data());
+void KinematicBackend::update_tolerances() {
+  const bool started = has_active_ && clock_s_ >= active_.start_s() - kTimeEpsilon;
+  for (int a = 0; a < kArms; ++a) {
+    const bool on = started && !aborted_[std::size_t(a)] && clock_s_ <= tolerance_end_s_[std::size_t(a)];
+    if (on == tolerance_on_[std::size_t(a)]) continue;
+    tolerance_on_[std::size_t(a)] = on;
+    std::fill(tolerance_.begin() + arm_begin_[std::size_t(a)], tolerance_.begin() + arm_end_[std::size_t(a)],
+              on ? cfg_.jtas.path_tolerance_rad : std::numeric_limits<double>::infinity());
+  }
+}
+
+void KinematicBackend::servo_step(double dt, std::string& fault) {
+  const int n = model_.nq();
+  const auto step = [&] {
+    return servo_joints(n, cfg_.position_gain_per_s, dt, q_.data(), qdot_.data(), q_next_.data(),
+                        qdot_next_.data(), r_.data(), v_ff_.data(), a_max_.data(), v_max_.data(), lower_.data(),
+                        upper_.data(), tolerance_.data());
+  };
+  // A joint outside its path tolerance aborts its arm's goal before this
+  // step (the arm holds): the rare case, stepped again from the same state.
+  if (step() > 0) {
+    check_path_tolerance(fault);
+    update_tolerances();
+    step();
+  }
+  q_.swap(q_next_);
+  qdot_.swap(qdot_next_);
 }
 
 void KinematicBackend::advance_to(Seconds t_end, std::vector<JointSample>* trace, std::string& fault) {
@@ -268,8 +341,8 @@ void KinematicBackend::advance_to(Seconds t_end, std::vector<JointSample>* trace
     next = std::min(next, (std::floor(clock_s_ * cfg_.servo_hz + kTimeEpsilon) + 1.0) / cfg_.servo_hz);
     if (has_active_ && clock_s_ < active_.start_s() - kTimeEpsilon) next = std::min(next, active_.start_s());
     update_command();
-    check_path_tolerance(fault);
-    servo_step(next - clock_s_);
+    update_tolerances();
+    servo_step(next - clock_s_, fault);
     clock_s_ = next;
   }
   if (clock_s_ < t_end) clock_s_ = t_end;

@@ -1,5 +1,7 @@
 #include "robodance/robot/kinematics.hpp"
 
+#include <cmath>
+
 #include "robodance/error.hpp"
 
 namespace robodance::robot {
@@ -14,6 +16,19 @@ Eigen::Isometry3d xyz_rpy(const Eigen::Vector3d& xyz, const Eigen::Vector3d& rpy
   return t;
 }
 
+Eigen::Isometry3d joint_frame(const Eigen::Isometry3d& parent, const Joint& j, double q) {
+  Eigen::Isometry3d t = parent * j.origin;
+  if (j.axis == Eigen::Vector3d::UnitZ()) {
+    const double c = std::cos(q), s = std::sin(q);
+    auto r = t.linear();
+    const Eigen::Vector3d x = r.col(0), y = r.col(1);
+    r.col(0) = c * x + s * y;
+    r.col(1) = c * y - s * x;
+    return t;
+  }
+  return t * Eigen::AngleAxisd(q, j.axis);
+}
+
 void arm_link_placements(const Model& model, const JointVector& q, Arm arm, std::vector<Eigen::Isometry3d>& out) {
   if (q.size() != model.nq())
     throw Error("forward kinematics", "expected " + std::to_string(model.nq()) + " joint angles, got " +
@@ -24,7 +39,7 @@ void arm_link_placements(const Model& model, const JointVector& q, Arm arm, std:
   Eigen::Isometry3d t = chain.mount;
   for (std::size_t i = 0; i < chain.joints.size(); ++i) {
     const Joint& j = chain.joints[i];
-    t = t * j.origin * Eigen::AngleAxisd(q[offset + int(i)], j.axis);
+    t = joint_frame(t, j, q[offset + int(i)]);
     out[i] = t;
   }
   out.back() = t * chain.tool;

@@ -15,17 +15,24 @@ const char* const kWhat = "trajectory";
 // exactly on t must count as passed despite rounding.
 constexpr double kTickEpsilon = 1e-9;
 
-/// out[j] = cubic_j(u) for the m joints of a segment whose
-/// coefficients are stored c0[0..m) c1[0..m) c2[0..m) c3[0..m). Restrict on
-/// parameters lets the compiler evaluate two joints at a time without
-/// run-time alias checks (a tick evaluates every joint).
-void cubic_rows(std::size_t m, double u, const double* __restrict c, double* __restrict out) {
-  for (std::size_t j = 0; j < m; ++j) out[j] = c[j] + u * (c[m + j] + u * (c[2 * m + j] + u * c[3 * m + j]));
-}
-
-/// out[j] = scale * d cubic_j / du at u (the same layout).
-void cubic_derivative_rows(std::size_t m, double u, double scale, const double* __restrict c, double* __restrict out) {
-  for (std::size_t j = 0; j < m; ++j) out[j] = (c[m + j] + u * (2.0 * c[2 * m + j] + 3.0 * u * c[3 * m + j])) * scale;
+/// One segment of a group at u: q[j] = cubic_j(u) for its m joints, whose
+/// coefficients are stored c0[0..m) c1[0..m) c2[0..m) c3[0..m), and qdot[j]
+/// from the velocity cubics `cv` when the goal has velocities, else the
+/// position cubics' derivative times inv_span. Restrict on parameters lets
+/// the compiler evaluate two joints at a time (four in the AVX2 clone) without
+/// run-time alias checks. The clone does the same operations: AVX2 without
+/// FMA (not enabled here, and ISO C++ does not contract a*b+c), so its
+/// results are bit-identical to the default's.
+[[gnu::target_clones("avx2", "default")]] void eval_segment(std::size_t m, double u, double inv_span,
+                                                             const double* __restrict c,
+                                                             const double* __restrict cv, double* __restrict q,
+                                                             double* __restrict qdot) {
+  for (std::size_t j = 0; j < m; ++j) q[j] = c[j] + u * (c[m + j] + u * (c[2 * m + j] + u * c[3 * m + j]));
+  if (cv)
+    for (std::size_t j = 0; j < m; ++j) qdot[j] = cv[j] + u * (cv[m + j] + u * (cv[2 * m + j] + u * cv[3 * m + j]));
+  else
+    for (std::size_t j = 0; j < m; ++j)
+      qdot[j] = (c[m + j] + u * (2.0 * c[2 * m + j] + 3.0 * u * c[3 * m + j])) * inv_span;
 }
 
 }  // namespace
@@ -210,11 +217,7 @@ void CommandedTrajectory::eval(double tau, double* q, double* qdot) const {
     const double inv_span = 1.0 / span;
     const std::size_t m = std::size_t(g.count);
     const double* c = &g.coeffs[std::size_t(seg) * 4 * m];
-    cubic_rows(m, u, c, gq);
-    if (g.has_velocities)
-      cubic_rows(m, u, &g.coeffs[std::size_t(n_seg + seg) * 4 * m], gv);
-    else
-      cubic_derivative_rows(m, u, inv_span, c, gv);
+    eval_segment(m, u, inv_span, c, g.has_velocities ? &g.coeffs[std::size_t(n_seg + seg) * 4 * m] : nullptr, gq, gv);
   }
 }
 

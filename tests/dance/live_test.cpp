@@ -406,6 +406,114 @@ TEST(LiveDance, BandTablesAreLearnedAtTheBandsFastestTempo) {
   EXPECT_EQ(dancer.bands_learned(), 2);
 }
 
+// A robot whose moves take real time: execute() blocks until the test opens
+// the gate (so what the session does meanwhile does not depend on speed),
+// and throws at move `fail_at` (a fault of the real robot).
+class GatedBackend final : public robot::Backend {
+ public:
+  explicit GatedBackend(int fail_at = -1) : sim_(robot::baxter()), fail_at_(fail_at) {}
+  std::string name() const override { return "gated"; }
+  const robot::Model& model() const override { return sim_.model(); }
+  robot::JointVector observe() override { return sim_.observe(); }
+  void go_to(const robot::JointVector& q) override { sim_.go_to(q); }
+  robot::MoveResult execute(const robot::MoveCommand& cmd) override {
+    const int k = calls_++;
+    thread_ = std::this_thread::get_id();  // before the flag the test waits on
+    executing_.store(true);
+    while (!open_.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    executing_.store(false);
+    if (k == fail_at_) throw Error("gated backend", "the robot stopped (a fault)");
+    return sim_.execute(cmd);
+  }
+  void stop() override { sim_.stop(); }
+  void set_recording(double hz) override { sim_.set_recording(hz); }
+  void open() { open_.store(true); }
+  int calls() const { return calls_.load(); }
+  bool executing() const { return executing_.load(); }
+  std::thread::id thread() const { return thread_; }
+
+ private:
+  robot::KinematicBackend sim_;
+  int fail_at_;
+  std::atomic<int> calls_{0};
+  std::atomic<bool> open_{false}, executing_{false};
+  std::thread::id thread_;
+};
+
+LiveDanceConfig quick_dance() {
+  LiveDanceConfig cfg;
+  cfg.learning.moves = 200;
+  cfg.learning.advanced_after = 100;
+  cfg.learn_in_background = false;
+  return cfg;
+}
+
+void push_track(const audio::SynthTrack& track, LiveSession& session, std::size_t from, std::size_t to) {
+  for (std::size_t at = from; at < to; at += 512)
+    session.push(std::span<const float>(track.samples).subspan(at, std::min<std::size_t>(512, to - at)));
+}
+
+TEST(LiveDance, ARealTimeRobotOnItsOwnThreadNeverHoldsUpTheBeats) {
+  const audio::SynthTrack track = audio::synth_track({.bpm = 120, .duration_s = 20, .seed = 3});
+  GatedBackend robot;
+  LiveDancer dancer(robot, robot::baxter_poses(), quick_dance());
+  LiveSession session;
+  Recorder rec;
+  session.add_listener(&rec);
+  session.set_dancer(&dancer, /*own_thread=*/true);
+
+  // The whole track goes in while the first move is still running: every
+  // beat is reported on time, and no second move is started meanwhile.
+  push_track(track, session, 0, track.samples.size());
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!robot.executing() && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_TRUE(robot.executing()) << "no move started";
+  EXPECT_NE(robot.thread(), std::this_thread::get_id()) << "the move runs on the dancer's thread";
+  EXPECT_EQ(robot.calls(), 1);
+  EXPECT_TRUE(rec.moves.empty()) << "a move is reported once it has run";
+  EXPECT_GT(rec.times(15.0, 19.5).size(), 8u) << "beats to the end of the track while the robot moved";
+
+  robot.open();
+  session.finish();
+  // Every move started was reported (none lost), beats still queued were
+  // dropped at the end of the stream (a synchronous dancer makes ~6 moves
+  // here), and nothing runs after finish().
+  EXPECT_EQ(int(rec.moves.size()), robot.calls());
+  EXPECT_LE(robot.calls(), 3);
+  EXPECT_TRUE(rec.ended);
+  ASSERT_FALSE(rec.moves.empty());
+  EXPECT_GE(rec.moves[0].beat_s, 6.0);
+  EXPECT_EQ(dancer.moves(), robot.calls());
+}
+
+TEST(LiveDance, AFaultOfTheRobotOnItsThreadReachesTheSessionAndEndsTheDance) {
+  const audio::SynthTrack track = audio::synth_track({.bpm = 120, .duration_s = 30, .seed = 4});
+  GatedBackend robot(/*fail_at=*/1);
+  robot.open();
+  LiveDancer dancer(robot, robot::baxter_poses(), quick_dance());
+  LiveSession session;
+  Recorder rec;
+  session.add_listener(&rec);
+  session.set_dancer(&dancer, true);
+  std::string error;
+  try {
+    // Pushed in real-time-sized blocks with a pause, so the dancer's thread
+    // gets to its moves while the stream goes on.
+    for (std::size_t at = 0; at < track.samples.size(); at += 44100) {
+      push_track(track, session, at, std::min(track.samples.size(), at + 44100));
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  } catch (const Error& e) {
+    error = e.what();
+  }
+  EXPECT_NO_THROW(session.finish()) << "the fault is reported once";
+  EXPECT_NE(error.find("the robot stopped"), std::string::npos) << error;
+  EXPECT_EQ(robot.calls(), 2) << "no move after the fault";
+  EXPECT_EQ(rec.moves.size(), 1u);
+  EXPECT_TRUE(rec.ended);
+}
+
 TEST(LiveDance, ANewBandIsLearnedInTheBackgroundWhileTheDanceGoesOn) {
   const robot::PoseSet poses = robot::baxter_poses();
   robot::KinematicBackend robot(robot::baxter());

@@ -173,8 +173,10 @@ struct LiveDanceConfig {
 
 /// Schedules moves on predicted beats and runs them on a backend. The
 /// backend's clock is stream time: go_to() is called in the constructor, at
-/// stream time 0. A backend that takes real time per move (a real robot)
-/// blocks on_beat() for the move; run such a session on its own thread.
+/// stream time 0 (a real robot's clock is then tied to the stream, e.g.
+/// RosBackend::set_clock). A backend that takes real time per move blocks
+/// on_beat() for the move: give such a dancer its own thread
+/// (LiveSession::set_dancer).
 class LiveDancer {
  public:
   /// `learner` empty: learn_band_kinematic() on backend.model() and `poses`.
@@ -234,8 +236,13 @@ class LiveSession {
 
   /// Not owned; must outlive the session's pushes.
   void add_listener(LiveListener* listener);
-  /// Not owned; nullptr: beats only.
-  void set_dancer(LiveDancer* dancer);
+  /// Not owned; nullptr: beats only. own_thread: the dancer runs on a thread
+  /// of its own, for a backend whose moves take real time (a real robot),
+  /// so that a move never holds up the audio: beats are still reported as
+  /// they become known, and the dancer's events reach the listeners on the
+  /// pushing thread, at the next push() after they happen. At finish(), beats
+  /// not started yet are dropped and the move in flight is waited for.
+  void set_dancer(LiveDancer* dancer, bool own_thread = false);
 
   /// Mono samples at the tracker's rate, any block size. Runs every complete
   /// hop through the tracker and sends the events it produces. No allocation

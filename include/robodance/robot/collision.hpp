@@ -35,7 +35,10 @@ std::optional<Contact> find_collision(const Model& model, const JointVector& q, 
 /// The first contact along the straight joint-space path q0 -> q1 (the path a
 /// JTAS move follows, whatever its timing), sampled so that no joint moves more
 /// than cfg.path_step_rad between samples (both ends included): the contact at
-/// the first sample that has one.
+/// the first sample that has one. Whether there is a contact does not depend
+/// on the direction, to the bit: the path is sampled from its
+/// lexicographically smaller end (and, when that finds a contact, again from
+/// q0 for the first one), so a memo may answer q1 -> q0 with q0 -> q1's "free".
 std::optional<Contact> find_path_collision(const Model& model, const JointVector& q0, const JointVector& q1,
                                            const CollisionConfig& cfg = {});
 

@@ -80,8 +80,9 @@ bool same_geometry(const Model& a, const Model& b);
 /// Remembers find_move_collision() answers for exact (from, target, profile ratio),
 /// so a learner that tries the same pose-to-pose moves again and again checks
 /// each path once (a check costs about 1.5 ms on Baxter). An answer is reused
-/// only for bit-identical inputs, so the memo never changes what the gate
-/// decides. Keeps its own copy of the model; make_move_command() refuses a
+/// only for bit-identical inputs, or, when it is "free", for the same straight
+/// path the other way (whose verdict find_path_collision makes the same to the
+/// bit), so the memo never changes what the gate decides. Keeps its own copy of the model; make_move_command() refuses a
 /// memo made for a model of other geometry or another collision config.
 class PathMemo {
  public:

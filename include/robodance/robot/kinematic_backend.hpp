@@ -86,7 +86,8 @@ class KinematicBackend final : public Backend {
   void advance_to(Seconds t_end, std::vector<JointSample>* trace, std::string& fault);
   void update_command();
   void check_path_tolerance(std::string& fault);
-  void servo_step(double dt);
+  void update_tolerances();
+  void servo_step(double dt, std::string& fault);
 
   const Model model_;
   const KinematicConfig cfg_;
@@ -106,6 +107,11 @@ class KinematicBackend final : public Backend {
   // The command in force (scratch, no allocation per step).
   std::vector<double> r_, v_ff_;
   long tick_ = -2;
+  // The path tolerance each joint's error is held to this step (+inf: not
+  // checked), asked inside the servo loop; per arm, whether it is filled in.
+  std::vector<double> tolerance_;
+  std::array<bool, kArms> tolerance_on_{false, false};
+  JointVector q_next_, qdot_next_;  ///< the servo's output, swapped in
 };
 
 }  // namespace robodance::robot

@@ -7,6 +7,13 @@
 
 namespace robodance::robot {
 
+/// The frame of joint j rotated by q, given its parent link's frame: parent *
+/// origin * rotation(axis, q). A joint about its own z axis (every Baxter
+/// joint) rotates two columns instead of multiplying a rotation matrix: path
+/// checks compute this for every sample. Every forward kinematics in the
+/// project goes through it, so that two of them agree to the bit.
+Eigen::Isometry3d joint_frame(const Eigen::Isometry3d& parent, const Joint& j, double q);
+
 /// Placement in the base frame of every link of `arm` (index i: the frame of
 /// joint i rotated by q_i), followed by the tool frame. q is the whole JointVector.
 std::vector<Eigen::Isometry3d> arm_link_placements(const Model& model, const JointVector& q, Arm arm);

@@ -129,17 +129,23 @@ Row run(const std::string& name, const beat::Beats& beats, const robot::Model& m
   if (pairs) row.reachable = reachable_pairs(m, poses, row.move_s, memo, 100.0, nullptr);
   learn::LearningResult learned;
   // Cold: a fresh path memo, so the learning pays for its path checks; warm:
-  // the same learning with the checks remembered (a second track of this pose set).
-  {
+  // the same learning with the checks remembered (a second track of this pose
+  // set). Each the best of kRuns, the usual guard against a busy machine.
+  constexpr int kRuns = 5;
+  const auto best = [](Timing a, Timing b) { return Timing{std::min(a.cpu_ms, b.cpu_ms), std::min(a.wall_ms, b.wall_ms)}; };
+  row.cold = row.warm = Timing{1e300, 1e300};
+  for (int run = 0; run < kRuns; ++run) {
     robot::PathMemo fresh(m);
     robot::KinematicBackend b(m);
-    row.cold = timed([&] { learned = learn::learn(b, poses, period, {}, {}, &fresh); });
+    row.cold = best(row.cold, timed([&] { learned = learn::learn(b, poses, period, {}, {}, &fresh); }));
   }
   {
     robot::KinematicBackend b(m);
     learn::learn(b, poses, period, {}, {}, &memo);  // fill the shared memo
+  }
+  for (int run = 0; run < kRuns; ++run) {
     robot::KinematicBackend b2(m);
-    row.warm = timed([&] { learned = learn::learn(b2, poses, period, {}, {}, &memo); });
+    row.warm = best(row.warm, timed([&] { learned = learn::learn(b2, poses, period, {}, {}, &memo); }));
   }
   row.learn_mean = learned.mean_reward();
   for (dance::Policy p : {dance::Policy::greedy, dance::Policy::varied}) {
@@ -193,7 +199,7 @@ int main(int argc, char** argv) {
                 poses.size() * (poses.size() - 1), seconds);
     std::printf("reach4beats: transitions whose move, alone from rest, has both arms on the pose at the 4th beat\n"
                 "(collision-refused ones count as unreachable). learn_r: mean reward of the 1000 learning moves.\n"
-                "learn_ms: wall and CPU time of 1000 moves; cold = with its path checks, warm = checks remembered.\n\n");
+                "learn_ms: wall and CPU time of 1000 moves (best of 5); cold = with its path checks, warm = checks remembered.\n\n");
     print_header();
     std::vector<Row> rows;
     for (double bpm : {80.0, 113.0, 180.0}) {
@@ -225,13 +231,14 @@ int main(int argc, char** argv) {
                     100 * worst_varied);
       }
     }
-    double worst_warm = 0;
-    for (const Row& r : rows) worst_warm = std::max(worst_warm, r.warm.cpu_ms);
+    // The target holds for a learning that pays for its own path checks (cold).
+    double worst_cold = 0, worst_warm = 0;
+    for (const Row& r : rows) worst_cold = std::max(worst_cold, r.cold.cpu_ms), worst_warm = std::max(worst_warm, r.warm.cpu_ms);
     std::printf("\ntargets: move 3.0 s at 80 BPM (%.3f), 2.12 s at 113 BPM (%.3f); >= 95%% +2 (greedy min %.1f%%, varied "
-                "min %.1f%%); learning < 50 ms (warm CPU max %.1f ms)\n",
+                "min %.1f%%); learning < 50 ms (CPU max: cold %.1f ms, warm %.1f ms)\n",
                 rows[0].move_s, rows[1].move_s,
                 100 * std::min({rows[0].greedy_plus2, rows[1].greedy_plus2, rows[2].greedy_plus2}),
-                100 * std::min({rows[0].varied_plus2, rows[1].varied_plus2, rows[2].varied_plus2}), worst_warm);
+                100 * std::min({rows[0].varied_plus2, rows[1].varied_plus2, rows[2].varied_plus2}), worst_cold, worst_warm);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "robodance_bench_dance: %s\n", e.what());
     return 1;

@@ -42,6 +42,10 @@ foreach(src ${ROBODANCE_TESTS})
     if(short STREQUAL "learn")  # learning over ROS vs the kinematic backend
       target_link_libraries(${target} PRIVATE robodance_learn)
     endif()
+    if(short STREQUAL "live")  # the live dancer over ROS: no ROS header, the project's C++20
+      target_link_libraries(${target} PRIVATE robodance_dance)
+      set_target_properties(${target} PROPERTIES CXX_STANDARD 20)
+    endif()
     # Real-time tests (20 ms beat deadlines): never beside another test on 2 cores.
     gtest_discover_tests(${target} TEST_PREFIX "${layer}." DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE)
     continue()

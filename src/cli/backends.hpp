@@ -25,6 +25,10 @@ std::unique_ptr<robot::Backend> make_backend(const std::string& name, const robo
 std::unique_ptr<robot::Backend> make_backend(const std::string& name);
 std::string backend_names();
 
+/// The part of a move's duration the backend cannot give the arms
+/// (RosBackend::settle_s(); 0 for a simulator).
+Seconds move_margin_s(robot::Backend& backend);
+
 /// For a backend whose moves take real time (the real robot): ties its clock
 /// to `clock_s` (e.g. the live stream's time, so a move stamped at a beat's
 /// stream time starts when that audio is heard) and returns true. False,

@@ -1,13 +1,11 @@
 // robodance live: beats of music as it plays (a capture device, a pipe, a
 // file at real speed), tempo changes, and optionally a dance on a backend.
-#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <ctime>
 #include <iostream>
 #include <memory>
-#include <mutex>
 #include <optional>
 
 #include "backends.hpp"
@@ -56,36 +54,6 @@ class StopOnSignal {
  private:
   void (*old_int_)(int) = SIG_DFL;
   void (*old_term_)(int) = SIG_DFL;
-};
-
-// The stream's time as the robot should see it: the audio pushed so far,
-// advanced with the wall clock between blocks (by at most kMaxAhead_s: a
-// stream that stops stops the clock, which a waiting move then reports),
-// and after the end of the stream running on with the wall clock, so that
-// the move in flight ends normally. Read from the dancer's thread.
-class StreamClock {
- public:
-  void pushed(Seconds stream_s) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    stream_s_ = stream_s;
-    at_ = std::chrono::steady_clock::now();
-  }
-  void ended() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    ended_ = true;
-  }
-  Seconds now_s() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    const double since = std::chrono::duration<double>(std::chrono::steady_clock::now() - at_).count();
-    return stream_s_ + (ended_ ? since : std::min(since, kMaxAhead_s));
-  }
-
- private:
-  static constexpr double kMaxAhead_s = 0.1;
-  mutable std::mutex mutex_;
-  Seconds stream_s_ = 0.0;
-  std::chrono::steady_clock::time_point at_ = std::chrono::steady_clock::now();
-  bool ended_ = false;
 };
 
 audio::LiveInputOptions input_options(const LiveOptions& o) {
@@ -139,9 +107,11 @@ void run_live(const LiveOptions& o) {
     session.add_listener(log.get());
   }
   std::unique_ptr<dance::LiveDancer> dancer;
-  StreamClock stream_clock;
+  dance::StreamClock stream_clock;
   if (o.dance) {
-    dancer = std::make_unique<dance::LiveDancer>(*backend, *poses, dance::LiveDanceConfig{});
+    dance::LiveDanceConfig dance_cfg;
+    dance_cfg.move_margin_s = move_margin_s(*backend);
+    dancer = std::make_unique<dance::LiveDancer>(*backend, *poses, dance_cfg);
     // A real robot runs on the stream's clock, its moves on a thread of their
     // own (each takes 4 beats of real time; the audio must not wait for it).
     const bool real_time = tie_real_time_clock(*backend, [&stream_clock] { return stream_clock.now_s(); });

@@ -35,6 +35,9 @@ void LiveDanceConfig::validate() const {
   if (!(learning.gamma >= 0.0 && learning.gamma < 1.0)) bad("gamma must be in [0, 1)");
   if (!(record_hz >= 0.0 && record_hz <= 1000.0)) bad("record_hz must be in [0, 1000]");
   if (!(max_learning_lag_s >= 0.0)) bad("max_learning_lag_s must be >= 0");
+  // Below the fastest band's move, so that a shortened move stays positive.
+  if (!(move_margin_s >= 0.0 && move_margin_s < 0.5 * learning.beats_per_move * 60.0 / bands.max_bpm))
+    bad("move_margin_s must be >= 0 and under half the fastest band's move");
 }
 
 learn::LearningResult learn_band_kinematic(const robot::Model& model, const robot::PoseSet& poses, Bpm bpm,

@@ -44,8 +44,11 @@ struct LiveDancer::Impl {
     if (!learner) {
       // The learner's path memo is shared by every band: the same pose pairs.
       auto shared_memo = std::make_shared<robot::PathMemo>(backend.model(), cfg.learning.command.collision);
-      learner = [model = backend.model(), ps = poses, lc = cfg.learning, shared_memo](Bpm bpm) {
-        return learn_band_kinematic(model, ps, bpm, lc, shared_memo.get());
+      learner = [model = backend.model(), ps = poses, lc = cfg.learning, margin = cfg.move_margin_s,
+                 shared_memo](Bpm bpm) {
+        // The tempo at which beats_per_move beats last the move less the margin.
+        const double move_s = lc.beats_per_move * 60.0 / bpm - margin;
+        return learn_band_kinematic(model, ps, lc.beats_per_move * 60.0 / move_s, lc, shared_memo.get());
       };
     }
     state = std::max(0, poses.index_of(cfg.start_pose));
@@ -189,7 +192,14 @@ std::optional<LiveMove> LiveDancer::on_beat(const LiveBeat& beat, const std::vec
 
   // The backend cannot start before the previous deadline; a beat slightly
   // earlier (the tempo sped up) starts the move there, due on the beat grid.
-  const Seconds start_s = std::max(beat.time_s, d.deadline_s);
+  // A beat a little later (the prediction moved by a few ms, or the tempo
+  // slowed) starts it there too, a hair longer: a hold of a few ms between
+  // two moves would be a goal of its own to a real robot, too short to be
+  // sent on time. Only a gap of more than kMaxJoin beats is held.
+  constexpr double kMaxJoin = 0.25;
+  const Seconds start_s = d.moves > 0 && beat.time_s <= d.deadline_s + kMaxJoin * period
+                              ? d.deadline_s
+                              : std::max(beat.time_s, d.deadline_s);
   const Seconds duration_s = beat.time_s + d.cfg.learning.beats_per_move * period - start_s;
   const int band = d.usable_band(d.cfg.bands.band_of(beat.bpm), listeners, beat.known_at_s);
   if (band < 0) return std::nullopt;
@@ -216,6 +226,14 @@ std::optional<LiveMove> LiveDancer::on_beat(const LiveBeat& beat, const std::vec
   std::iota(d.order.begin(), d.order.end(), 0);
   std::stable_sort(d.order.begin(), d.order.end(), [&](int a, int b) { return q.value(s, a) > q.value(s, b); });
   const robot::JointVector from = d.backend.observe();
+  // Moves that fit in the time the backend gives the arms come first: the
+  // table may still prefer a move it never tried (Q starts at +10), and on a
+  // real robot a move that cannot arrive leaves the arms moving when the next
+  // one is planned. One that cannot arrive is tried only when none can.
+  const Seconds usable_s = duration_s - d.cfg.move_margin_s;
+  std::stable_partition(d.order.begin(), d.order.end(), [&](int a) {
+    return usable_s > 0.0 && robot::fits_in(d.backend.model(), from, d.poses.poses[std::size_t(a)].q, usable_s, {});
+  });
   for (int a : d.order) {
     if (a == s) continue;
     robot::MoveCommand cmd;

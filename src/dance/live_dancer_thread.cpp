@@ -2,11 +2,11 @@
 
 namespace robodance::dance {
 
-LiveDancerThread::LiveDancerThread(LiveDancer& dancer) : dancer_(dancer), thread_([this] { run(); }) {}
+LiveDancerThread::LiveDancerThread(LiveDancer &dancer) : dancer_(dancer), thread_([this] { run(); }) {}
 
 LiveDancerThread::~LiveDancerThread() { stop(); }
 
-void LiveDancerThread::post(const LiveBeat& beat) {
+void LiveDancerThread::post(const LiveBeat &beat) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (stopping_ || faulted_) return;
@@ -15,7 +15,7 @@ void LiveDancerThread::post(const LiveBeat& beat) {
   wake_.notify_one();
 }
 
-void LiveDancerThread::post(const LiveTempo& tempo) {
+void LiveDancerThread::post(const LiveTempo &tempo) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (stopping_ || faulted_) return;
@@ -30,7 +30,7 @@ void LiveDancerThread::push_event(Event e) {
 }
 
 void LiveDancerThread::run() {
-  const std::vector<LiveListener*> to{&outbox_};
+  const std::vector<LiveListener *> to{&outbox_};
   for (;;) {
     Message m;
     {
@@ -41,7 +41,7 @@ void LiveDancerThread::run() {
       inbox_.pop_front();
     }
     try {
-      if (const auto* beat = std::get_if<LiveBeat>(&m))
+      if (const auto *beat = std::get_if<LiveBeat>(&m))
         dancer_.on_beat(*beat, to);
       else
         dancer_.on_tempo(std::get<LiveTempo>(m), to);
@@ -56,7 +56,7 @@ void LiveDancerThread::run() {
   }
 }
 
-void LiveDancerThread::drain(const std::vector<LiveListener*>& listeners) {
+void LiveDancerThread::drain(const std::vector<LiveListener *> &listeners) {
   std::vector<Event> events;
   std::exception_ptr error;
   {
@@ -65,13 +65,13 @@ void LiveDancerThread::drain(const std::vector<LiveListener*>& listeners) {
     events.swap(events_);
     std::swap(error, error_);  // rethrown once; faulted_ keeps the inbox shut
   }
-  for (const Event& e : events) {
-    if (const auto* m = std::get_if<LiveMove>(&e))
-      for (LiveListener* l : listeners) l->on_move(*m);
-    else if (const auto* learned = std::get_if<LiveLearned>(&e))
-      for (LiveListener* l : listeners) l->on_learned(*learned);
+  for (const Event &e : events) {
+    if (const auto *m = std::get_if<LiveMove>(&e))
+      for (LiveListener *l : listeners) l->on_move(*m);
+    else if (const auto *learned = std::get_if<LiveLearned>(&e))
+      for (LiveListener *l : listeners) l->on_learned(*learned);
     else
-      for (LiveListener* l : listeners) l->on_warning(std::get<Warning>(e).at_s, std::get<Warning>(e).message);
+      for (LiveListener *l : listeners) l->on_warning(std::get<Warning>(e).at_s, std::get<Warning>(e).message);
   }
   if (error) std::rethrow_exception(error);
 }
@@ -86,7 +86,7 @@ void LiveDancerThread::stop() {
   if (thread_.joinable()) thread_.join();
 }
 
-void LiveDancerThread::finish(const std::vector<LiveListener*>& listeners) {
+void LiveDancerThread::finish(const std::vector<LiveListener *> &listeners) {
   stop();
   // The thread has ended: the dancer is this thread's again. The learning
   // is waited for even after a fault, so that its events reach the log too.

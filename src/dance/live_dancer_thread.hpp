@@ -21,22 +21,23 @@ namespace robodance::dance {
 
 class LiveDancerThread {
  public:
-  explicit LiveDancerThread(LiveDancer& dancer);
+  explicit LiveDancerThread(LiveDancer &dancer);
   /// Stops as finish() does, without handing on the events.
   ~LiveDancerThread();
-  LiveDancerThread(const LiveDancerThread&) = delete;
-  LiveDancerThread& operator=(const LiveDancerThread&) = delete;
+  LiveDancerThread(const LiveDancerThread &) = delete;
+  LiveDancerThread &operator=(const LiveDancerThread &) = delete;
 
-  void post(const LiveBeat& beat);
-  void post(const LiveTempo& tempo);
+  void post(const LiveBeat &beat);
+  void post(const LiveTempo &tempo);
   /// Hands the events so far to `listeners` on the calling thread. Rethrows,
-  /// once, what the dancer threw (a backend fault); the thread has then stopped.
-  void drain(const std::vector<LiveListener*>& listeners);
+  /// once, what the dancer threw (a backend fault); the thread has then
+  /// stopped.
+  void drain(const std::vector<LiveListener *> &listeners);
   /// The end of the stream: beats not started yet are dropped (the music is
   /// over or broke; the robot holds where its last move ends), the move in
   /// flight is waited for, then the learning in the background; every event
   /// goes to `listeners`. Rethrows like drain().
-  void finish(const std::vector<LiveListener*>& listeners);
+  void finish(const std::vector<LiveListener *> &listeners);
 
  private:
   struct Warning {
@@ -49,20 +50,20 @@ class LiveDancerThread {
   // Collects what the dancer reports, on the dancer's thread.
   class Outbox final : public LiveListener {
    public:
-    explicit Outbox(LiveDancerThread& t) : t_(t) {}
-    void on_move(const LiveMove& m) override { t_.push_event(m); }
-    void on_learned(const LiveLearned& l) override { t_.push_event(l); }
-    void on_warning(Seconds at_s, const std::string& message) override { t_.push_event(Warning{at_s, message}); }
+    explicit Outbox(LiveDancerThread &t) : t_(t) {}
+    void on_move(const LiveMove &m) override { t_.push_event(m); }
+    void on_learned(const LiveLearned &l) override { t_.push_event(l); }
+    void on_warning(Seconds at_s, const std::string &message) override { t_.push_event(Warning{at_s, message}); }
 
    private:
-    LiveDancerThread& t_;
+    LiveDancerThread &t_;
   };
 
   void run();
   void push_event(Event e);
   void stop();
 
-  LiveDancer& dancer_;
+  LiveDancer &dancer_;
   Outbox outbox_{*this};
   std::mutex mutex_;
   std::condition_variable wake_;

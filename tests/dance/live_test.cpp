@@ -243,10 +243,15 @@ TEST(LiveDance, MovesStartOnBeatsAndAdaptTheirDurationToATempoStep) {
   for (std::size_t i = 0; i < rec.moves.size(); ++i) {
     const LiveMove& m = rec.moves[i];
     EXPECT_GE(m.beat_s, cfg.context_s);
-    // Started on a predicted beat (or at the previous deadline, at most half a beat after it).
+    // Started on a predicted beat, or at the previous deadline when that is
+    // within half a beat before it or a quarter after it (back to back).
     EXPECT_TRUE(std::find(beat_times.begin(), beat_times.end(), m.beat_s) != beat_times.end());
-    EXPECT_GE(m.start_s, m.beat_s);
-    EXPECT_LE(m.start_s - m.beat_s, 0.5 * 60.0 / m.bpm + 1e-9);
+    if (m.start_s != m.beat_s) {
+      ASSERT_GT(i, 0u);
+      EXPECT_NEAR(m.start_s, rec.moves[i - 1].start_s + rec.moves[i - 1].duration_s, 1e-9);
+      EXPECT_LE(m.start_s - m.beat_s, 0.5 * 60.0 / m.bpm + 1e-9);
+      EXPECT_LE(m.beat_s - m.start_s, 0.25 * 60.0 / m.bpm + 1e-9);
+    }
     EXPECT_NEAR(m.beat_s + 4 * 60.0 / m.bpm, m.start_s + m.duration_s, 1e-9) << "due 4 beats after its beat";
     EXPECT_GE(m.start_s, m.scheduled_at_s) << "scheduled before it starts";
     if (i > 0) {

@@ -42,11 +42,13 @@
 ///   session.finish();
 #pragma once
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <functional>
 #include <iosfwd>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <span>
 #include <string>
@@ -167,6 +169,11 @@ struct LiveDanceConfig {
   /// .gamma), so the dance keeps learning from what the robot did.
   bool learn_online = true;
   double record_hz = 30.0;          ///< trace recording (a video frame rate); 0: off
+  /// The part of each move's 4 beats the backend cannot give the arms
+  /// (RosBackend::settle_s(): its goals end that much before the deadline).
+  /// The default learner learns each band as if its moves were that much
+  /// shorter, so that what the table prefers fits on the real robot too.
+  Seconds move_margin_s = 0.0;
   std::string start_pose = "home";  ///< where the arms are put first (the first pose if absent)
   void validate() const;            ///< throws Error("live dance: ...")
 };
@@ -261,6 +268,27 @@ class LiveSession {
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
+};
+
+/// The stream's time as a real robot should see it (RosBackend::set_clock):
+/// the audio pushed so far, advanced with the wall clock between blocks by at
+/// most max_ahead_s (a stream that stops stops the clock, which a move
+/// waiting on it then reports as a fault), and after ended() running on with
+/// the wall clock, so that the move in flight at the end of the music ends
+/// normally. Thread-safe: the session pushes, the dancer's thread reads.
+class StreamClock {
+ public:
+  explicit StreamClock(Seconds max_ahead_s = 0.1) : max_ahead_s_(max_ahead_s) {}
+  void pushed(Seconds stream_s);  ///< the stream time pushed so far, now
+  void ended();
+  Seconds now_s() const;
+
+ private:
+  Seconds max_ahead_s_;
+  mutable std::mutex mutex_;
+  Seconds stream_s_ = 0.0;
+  std::chrono::steady_clock::time_point at_ = std::chrono::steady_clock::now();
+  bool ended_ = false;
 };
 
 // ---- Output: the console and the log --------------------------------------

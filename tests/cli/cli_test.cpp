@@ -236,7 +236,9 @@ TEST_F(Cli, LearnThenDanceOnTheExampleTrack) {
   EXPECT_NEAR(moves[0].at("start").get<double>(), track_->beats_s[0], 0.07);
   for (std::size_t i = 0; i < moves.size(); ++i) {
     EXPECT_NEAR(moves[i].at("end").get<double>() - moves[i].at("start").get<double>(), 2.0, 0.1) << i;
-    if (i > 0) EXPECT_NEAR(moves[i].at("start").get<double>(), moves[i - 1].at("end").get<double>(), 1e-6);
+    if (i > 0) {
+      EXPECT_NEAR(moves[i].at("start").get<double>(), moves[i - 1].at("end").get<double>(), 1e-6);
+    }
     EXPECT_NE(moves[i].at("from"), moves[i].at("to"));
   }
   // The trajectory: time + 14 joints at 100 Hz.

@@ -82,7 +82,7 @@ struct StreamConfig {
   /// Called after each decoded block with the seconds of the file read so far
   /// and the file's duration (the header's; an estimate for MP3), so a long
   /// analysis can show progress. Nullable.
-  std::function<void(double read_s, double duration_s)> on_progress;
+  std::function<void(double read_s, double duration_s)> on_progress = nullptr;
 };
 
 /// Decoder -> mono mix (mean of the channels) -> libsamplerate at

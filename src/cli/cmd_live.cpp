@@ -124,6 +124,13 @@ void run_live(const LiveOptions& o) {
     }
   }
 
+  // Whatever ends this function, the dancer's thread is joined before the
+  // dancer and its backend, declared after the session, are destroyed.
+  struct DetachDancer {
+    dance::LiveSession& session;
+    ~DetachDancer() { session.set_dancer(nullptr); }
+  } detach{session};
+
   std::unique_ptr<audio::LiveSource> input = audio::open_live_input(in_opt, in_cfg);
   const audio::LiveFormat& f = input->format();
   std::cerr << "robodance: live: " << f.name << " (" << f.kind << ", " << f.sample_rate << " Hz, " << f.channels

@@ -19,8 +19,9 @@ PACKAGES=(
   # ROS 1 (Debian's ros_comm) for the real robot and the simulated Baxter on ROS
   ros-core-dev python3-rosmaster python3-roslaunch libactionlib-dev libtrajectory-msgs-dev
   libsensor-msgs-dev libactionlib-msgs-dev python3-genmsg python3-gencpp
-  # live audio input
-  portaudio19-dev
+  # live audio input; jackd2 (its dummy driver and jack_metro) is the capture
+  # device the live tests unplug (tests/support/jack_device.hpp)
+  portaudio19-dev jackd2
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # reference tools for the benchmarks and fixtures (aubio, mir_eval, sox)
@@ -35,6 +36,8 @@ done
 if [ ${#missing[@]} -gt 0 ]; then
   echo "setup: installing ${missing[*]}"
   $SUDO apt-get update -qq
+  # jackd2 asks whether to grant JACK real-time priority: no (the tests run it without).
+  echo "jackd2 jackd/tweak_rt_limits boolean false" | $SUDO debconf-set-selections
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 

@@ -5,7 +5,7 @@
 include(GoogleTest)
 set(ROBODANCE_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "The development material (corpus, reference URDF)")
 
-add_library(robodance_testlib STATIC support/test_support.cpp)
+add_library(robodance_testlib STATIC support/test_support.cpp support/child_process.cpp support/jack_device.cpp)
 target_include_directories(robodance_testlib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(robodance_testlib PUBLIC GTest::gtest GTest::gmock robodance_warnings)
 target_compile_definitions(robodance_testlib PUBLIC
@@ -44,6 +44,12 @@ foreach(src ${ROBODANCE_TESTS})
     endif()
     # Real-time tests (20 ms beat deadlines): never beside another test on 2 cores.
     gtest_discover_tests(${target} TEST_PREFIX "${layer}." DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE)
+    continue()
+  endif()
+  if(short STREQUAL "live_device")
+    # A private JACK server each (its own name): parallel with anything;
+    # real time, so a generous limit on a loaded machine.
+    gtest_discover_tests(${target} TEST_PREFIX "${layer}." DISCOVERY_TIMEOUT 60 PROPERTIES LABELS jack TIMEOUT 600)
     continue()
   endif()
   gtest_discover_tests(${target} TEST_PREFIX "${layer}." DISCOVERY_TIMEOUT 60)

@@ -47,9 +47,18 @@ class PortAudioSession {
     if (const PaError e = Pa_Initialize(); e != paNoError)
       throw Error(kWhat, std::string("cannot start PortAudio (") + Pa_GetErrorText(e) + ")");
   }
-  ~PortAudioSession() { Pa_Terminate(); }
+  ~PortAudioSession() {
+    if (!abandoned_) Pa_Terminate();
+  }
+  /// Pa_Terminate() closes the open streams first, which hangs on a stream
+  /// whose JACK server died (see ~DeviceSource); PortAudio is then left
+  /// initialised for the rest of the process.
+  void abandon() { abandoned_ = true; }
   PortAudioSession(const PortAudioSession&) = delete;
   PortAudioSession& operator=(const PortAudioSession&) = delete;
+
+ private:
+  bool abandoned_ = false;
 };
 
 std::string lower(std::string s) {
@@ -122,13 +131,24 @@ class DeviceSource final : public PushSource {
   }
   ~DeviceSource() override {
     cancel();
+    if (host_gone()) {
+      // PortAudio's JACK host (v19.6) stops a stream by waiting, up to 10
+      // minutes, for the server's process thread to acknowledge; a dead
+      // server never does, and Pa_CloseStream / Pa_Terminate stop open
+      // streams first. The stream (and PortAudio) are left as they are: the
+      // callback cannot run again, and this only happens on the way out
+      // after the device was lost.
+      pa_->abandon();
+      return;
+    }
     Pa_AbortStream(stream_);
     Pa_CloseStream(stream_);
   }
 
  protected:
+  bool producer_gone() const override { return stopped_.load() || Pa_IsStreamActive(stream_) != 1; }
   std::string stalled_reason() const override {
-    if (stopped_.load() || Pa_IsStreamActive(stream_) != 1)
+    if (producer_gone())
       return "the device stopped delivering audio (disconnected?)";
     char msg[120];
     std::snprintf(msg, sizeof msg, "input stopped: the device delivered no audio for %.1f s (disconnected?)",
@@ -145,6 +165,13 @@ class DeviceSource final : public PushSource {
     return paContinue;
   }
   static void finished(void* self) { static_cast<DeviceSource*>(self)->stopped_.store(true); }
+  // Inactive yet neither stopped nor finished: the host ended the stream
+  // behind PortAudio's back (a JACK server that quit or was killed marks its
+  // streams inactive and nothing else). A host that ends a stream itself
+  // calls the finished callback, and stopping that stream is safe.
+  bool host_gone() const {
+    return !stopped_.load() && Pa_IsStreamActive(stream_) == 0 && Pa_IsStreamStopped(stream_) == 0;
+  }
 
   std::unique_ptr<PortAudioSession> pa_;
   PaStream* stream_ = nullptr;

@@ -4,6 +4,7 @@
 // block and remembers how much it dropped, which the next slot carries so the
 // consumer can put silence in its place.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
@@ -123,9 +124,22 @@ std::size_t PushSource::read_source(std::span<float> interleaved, std::int64_t& 
   Ring& r = *ring_;
   lost_before = 0;
   if (r.end_seen) return 0;
-  const auto timeout = std::chrono::duration<double>(cfg_.timeout_s);
-  if (!r.filled.try_acquire_for(std::chrono::duration_cast<std::chrono::steady_clock::duration>(timeout)))
-    throw Error(format_.name, stalled_reason());
+  // Waits in slices, asking producer_gone() between them: a device whose
+  // stream died delivers nothing more, and saying so at once beats saying
+  // "no audio" timeout_s later. Audio still in the ring is taken first.
+  using Clock = std::chrono::steady_clock;
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(cfg_.timeout_s));
+  constexpr auto kGonePoll = std::chrono::milliseconds(100);
+  for (;;) {
+    const auto left = deadline - Clock::now();
+    if (left <= Clock::duration::zero()) throw Error(format_.name, stalled_reason());
+    if (r.filled.try_acquire_for(std::min<Clock::duration>(left, kGonePoll))) break;
+    if (producer_gone()) {
+      if (r.filled.try_acquire()) break;  // a last block published as the producer went
+      throw Error(format_.name, stalled_reason());
+    }
+  }
   const std::uint64_t rd = r.read.load(std::memory_order_relaxed);
   if (rd == r.write.load(std::memory_order_acquire)) {  // the end token: nothing more will come
     r.end_seen = true;

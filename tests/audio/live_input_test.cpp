@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -247,6 +248,37 @@ TEST(PushSource, SilentProducerTimesOut) {
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "mic: input stopped: no audio for 0.2 s");
   }
+}
+
+// A producer that is gone for good (a device whose stream died) is reported
+// at the next poll, after what it delivered, not after timeout_s.
+class GoneAfterPush : public PushSource {
+ public:
+  using PushSource::PushSource;
+  std::atomic<bool> gone{false};
+
+ protected:
+  bool producer_gone() const override { return gone.load(); }
+  std::string stalled_reason() const override { return gone.load() ? "gone" : "silent"; }
+};
+
+TEST(PushSource, AProducerGoneIsReportedAtOnceAfterItsAudio) {
+  LiveConfig cfg;
+  cfg.timeout_s = 60.0;
+  GoneAfterPush src({"mic", "push", 44100, 1, "float"}, cfg);
+  std::vector<float> block(300, 0.25f);
+  ASSERT_TRUE(src.push(block));
+  src.gone = true;
+  EXPECT_EQ(src.next().size(), 300u) << "the audio before the loss is delivered";
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    (void)src.next();
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "mic: gone");
+  }
+  // One 100 ms poll; 60 s would mean the loss was only seen as a timeout.
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 10.0);
 }
 
 TEST(PushSource, FailureArrivesAfterTheAudio) {

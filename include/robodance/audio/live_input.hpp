@@ -211,6 +211,11 @@ class PushSource : public LiveSource {
   /// Consumer: asked when nothing arrived for timeout_s; a device answers
   /// why (e.g. "the device stopped delivering audio (disconnected?)").
   virtual std::string stalled_reason() const;
+  /// Consumer: asked every 100 ms while the ring is empty; true when the
+  /// producer is gone for good (a device whose stream died under it: a JACK
+  /// server that ended, a driver that let go), so the wait ends at once with
+  /// stalled_reason() instead of after timeout_s of silence.
+  virtual bool producer_gone() const { return false; }
 
  private:
   bool push_slot(const float* frames, std::size_t n, bool wait);

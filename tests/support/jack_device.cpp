@@ -98,7 +98,7 @@ void JackDevice::kill() {
   jackd_->signal(SIGKILL);  // first, as an unplugged card goes: with the metronome still playing
   jackd_->wait(60.0);
   jackd_.reset();
-  metro_.reset();  // it ends by itself when its server goes; SIGKILL if it has not yet
+  metro_.reset();  // SIGKILL: jack_metro outlives its server (it waits on, unaware)
   // A killed server stays in JACK's machine-wide registry (/dev/shm/
   // jack-shm-registry, 8 servers at most: then "Too many servers already
   // active") until a server of the same name starts; one that ends

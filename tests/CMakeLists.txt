@@ -54,7 +54,7 @@ foreach(src ${ROBODANCE_TESTS})
     # A private JACK server each (its own name), parallel with the other tests
     # but one at a time among themselves: JACK keeps one registry of servers
     # per machine (/dev/shm), which a killed server's restart-and-stop cleans
-    # (one run in two failed with two of them side by side). Real time: a
+    # (a parallel run failed once, likely so; not reproduced alone). Real time: a
     # generous limit on a loaded machine.
     gtest_discover_tests(${target} TEST_PREFIX "${layer}." DISCOVERY_TIMEOUT 60
                          PROPERTIES LABELS jack TIMEOUT 600 RESOURCE_LOCK jack_registry)

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <tuple>
 
 #include "robodance/beat/tempo.hpp"
 #include "robodance/error.hpp"
@@ -38,6 +39,8 @@ void DaviesConfig::validate() const {
   if (!(context_sigma_s > 0.0)) bad("context_sigma_s", "> 0", context_sigma_s);
   if (consistent_frames < 1) bad("consistent_frames", ">= 1", consistent_frames);
   if (change_frames < 1) bad("change_frames", ">= 1", change_frames);
+  if (!(change_drop > 0.0 && change_drop <= 1.0)) bad("change_drop", "in (0, 1]", change_drop);
+  if (!(change_support >= 0.0 && change_support <= 1.0)) bad("change_support", "in [0, 1]", change_support);
   if (!(phase_sigma > 0.0)) bad("phase_sigma", "> 0", phase_sigma);
   if (!(alignment_half_life_s > 0.0)) bad("alignment_half_life_s", "> 0", alignment_half_life_s);
   if (!(min_beat_gap >= 0.0 && min_beat_gap < 1.0)) bad("min_beat_gap", "in [0, 1)", min_beat_gap);
@@ -69,9 +72,12 @@ struct DaviesTracker::Impl {
 
   // Scratch for one analysis (sized once).
   std::vector<float> frame, thresholded, acf, comb, rayleigh, gaussian, recency, phase_score;
+  std::vector<float> older_acf, newer_acf, flat, older_comb, newer_comb;  // fast_change: the window's halves
 
   // Model state.
   TrackerState state = TrackerState::general;
+  bool halves_valid = false;         // fast_change: analyse_halves ran for this analysis
+  double context_subdivision = 0.0;  // fast_change: see change_level
   double context_period = 0.0;
   std::vector<double> general_history;  // the last consistent_frames general periods, oldest first
   int history_size = 0;
@@ -99,6 +105,11 @@ struct DaviesTracker::Impl {
     gaussian.assign(max_lag + 2, 0.0f);
     recency.assign(cfg.window, 0.0f);
     phase_score.assign(max_lag + 2, 0.0f);
+    older_acf.assign(cfg.window, 0.0f);
+    newer_acf.assign(cfg.window, 0.0f);
+    flat.assign(max_lag + 2, 1.0f);
+    newer_comb.assign(max_lag + 2, 0.0f);
+    older_comb.assign(max_lag + 2, 0.0f);
     rayleigh_weighting(rayleigh_lag, rayleigh);
     recency_weighting(cfg.alignment_half_life_s * cfg.odf_rate_hz(), recency);
     general_history.assign(std::max(cfg.consistent_frames, cfg.change_frames), 0.0);
@@ -116,6 +127,7 @@ struct DaviesTracker::Impl {
     state = TrackerState::general;
     context_period = 0.0;
     history_size = 0;
+    halves_valid = false;
     votes3 = votes4 = 0;
     last_beat = kNoBeat;
     covered_until = -1.0;
@@ -129,17 +141,89 @@ struct DaviesTracker::Impl {
     general_history.back() = period;
     history_size = std::min(history_size + 1, static_cast<int>(general_history.size()));
   }
-  // The last `frames` general periods agree within +-sigma.
-  bool general_consistent(int frames) const {
+  // The last `frames` general periods agree within +-sigma (each read as
+  // `change_level` does when `folded`).
+  bool general_consistent(int frames, bool folded = false) const {
     if (history_size < frames) return false;
-    const auto [lo, hi] = std::minmax_element(general_history.end() - frames, general_history.end());
-    return *hi - *lo <= 2.0 * sigma;
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (auto it = general_history.end() - frames; it != general_history.end(); ++it) {
+      const double p = folded ? change_level(*it) : *it;
+      lo = std::min(lo, p);
+      hi = std::max(hi, p);
+    }
+    return hi - lo <= 2.0 * sigma;
   }
   // ... and all differ from the context period by more than 2 sigma.
   bool general_disagrees_with_context(int frames) const {
     if (history_size < frames) return false;
     return std::all_of(general_history.end() - frames, general_history.end(),
-                       [&](double p) { return std::abs(p - context_period) > 2.0 * sigma; });
+                       [&](double p) { return std::abs(change_level(p) - context_period) > 2.0 * sigma; });
+  }
+  static double value_at(std::span<const float> x, double position) {
+    const int i = static_cast<int>(std::floor(position));
+    if (i < 0 || i + 1 >= static_cast<int>(x.size())) return 0.0;
+    const double f = position - i;
+    return (1.0 - f) * x[i] + f * x[i + 1];
+  }
+  // How strongly a pulse of period p is subdivided in two: ACF at p/2 over
+  // ACF at p. A metrical level keeps it across a tempo step (the same
+  // instruments play the same parts of the bar), other levels do not.
+  static double subdivision(std::span<const float> a, double p) {
+    const double at = value_at(a, p);
+    return at > 0.0 ? value_at(a, 0.5 * p) / at : 0.0;
+  }
+  // Newest and oldest halves of the window (fast_change): their ACFs,
+  // normalised by lag 0, and comb filter banks (flat weights).
+  void analyse_halves(int n) {
+    const int half = n / 2;
+    for (auto [first, acf_out, comb_out] : {std::tuple{0, &older_acf, &older_comb},
+                                            std::tuple{n - half, &newer_acf, &newer_comb}}) {
+      std::vector<float>& h = *acf_out;
+      unbiased_autocorrelation(std::span<const float>(thresholded.data() + first, half), std::span(h).first(half));
+      const float norm = h[0] > 0.0f ? h[0] : 1.0f;
+      for (int l = 0; l < half; ++l) h[l] /= norm;
+      std::fill(h.begin() + half, h.end(), 0.0f);
+      comb_filter_bank(std::span<const float>(h.data(), half), cfg.harmonics, flat, *comb_out);
+    }
+    context_subdivision = subdivision(older_acf, context_period);
+    halves_valid = true;
+  }
+  // With fast_change, the metrical level (p/2, p or 2p) a new period p is
+  // read at: the Rayleigh prior may prefer another level of the new tempo
+  // than the context's, and a change must not switch level. The octave
+  // nearest the context period in ratio, except that a slower reading (2p)
+  // that is itself a change needs the signal's support: its subdivision in
+  // the newest half must be nearer the context's (in the oldest half) than
+  // p's. The ratio alone cannot tell 96 -> 144 BPM (72 at double tempo)
+  // from 90 -> 140 (a true step).
+  double change_level(double p) const {
+    if (!cfg.fast_change || !(context_period > 0.0)) return p;
+    double best = p;
+    for (const double c : {0.5 * p, 2.0 * p})
+      if (c >= min_lag && c <= max_lag &&
+          std::abs(std::log(c / context_period)) < std::abs(std::log(best / context_period)))
+        best = c;
+    if (best > p && std::abs(best - context_period) > 2.0 * sigma && halves_valid &&
+        std::abs(subdivision(newer_acf, best) - context_subdivision) >=
+            std::abs(subdivision(newer_acf, p) - context_subdivision))
+      return p;
+    return best;
+  }
+  // fast_change (see DaviesConfig): the period to switch to, or 0 to keep
+  // the context. `paper_rule` is the paper's rule's new period (0: none).
+  double tempo_change(double paper_rule) {
+    for (std::size_t l = 0; l < comb.size(); ++l) comb[l] = newer_comb[l] * rayleigh[l];
+    double share = 0.0;
+    const double raw = pick_period(share);
+    const double newer = raw > 0.0 ? change_level(raw) : 0.0;
+    const double old_newer = value_at(newer_comb, context_period);
+    const double old_older = value_at(older_comb, context_period);
+    if (newer > 0.0 && std::abs(newer - context_period) > 2.0 * sigma &&
+        value_at(newer_acf, newer) >= cfg.change_support && value_at(newer_comb, newer) > old_newer &&
+        old_newer < cfg.change_drop * old_older)
+      return newer;
+    if (paper_rule > 0.0 && value_at(newer_comb, paper_rule) > old_newer) return paper_rule;
+    return 0.0;
   }
 
   void seed_context(double period, int n) {
@@ -213,9 +297,15 @@ struct DaviesTracker::Impl {
     seeded_now = false;
     if (state == TrackerState::general) {
       if (general > 0.0 && general_consistent(cfg.consistent_frames)) seed_context(general, n);
-    } else if (general > 0.0 && general_disagrees_with_context(cfg.change_frames) &&
-               general_consistent(cfg.change_frames)) {
-      seed_context(general, n);  // a tempo change: the old hypothesis is dropped
+    } else {
+      // The halves need a full window (before it, the first hypothesis is new anyway).
+      halves_valid = false;
+      if (cfg.fast_change && n == cfg.window) analyse_halves(n);
+      const bool paper_rule = general > 0.0 && general_disagrees_with_context(cfg.change_frames) &&
+                              general_consistent(cfg.change_frames, true);
+      const double changed = paper_rule ? change_level(general) : 0.0;
+      const double to = halves_valid ? tempo_change(changed) : changed;
+      if (to > 0.0) seed_context(to, n);  // a tempo change: the old hypothesis is dropped
     }
     if (state == TrackerState::context) {
       gaussian_weighting(context_period, sigma, gaussian);

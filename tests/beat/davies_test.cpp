@@ -7,9 +7,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
+#include "robodance/audio/synth.hpp"
 #include "robodance/beat/onset.hpp"
 #include "robodance/beat/stft.hpp"
 #include "robodance/error.hpp"
@@ -131,6 +133,55 @@ TEST(DaviesTracker, FollowsATempoStep) {
   EXPECT_GE(test::beat_f_measure(after(reference, kChange_s + kFollow_s), after(r.times_s, kChange_s + kFollow_s)),
             0.9);
   EXPECT_NEAR(r.last.bpm, 130.0, 2.6);
+}
+
+// Seconds from `change_s` to the first true beat from which the tracker is
+// locked up to `end_s`: every true beat before it matched within 70 ms by exactly one
+// beat, and no beat between them (double tempo is not a lock). Infinity when
+// it never locks.
+double relock_s(const std::vector<double>& truth, const std::vector<double>& estimate, double change_s, double end_s) {
+  const std::vector<double> candidates = after(truth, change_s, end_s);
+  if (candidates.empty()) return std::numeric_limits<double>::infinity();
+  const double last = candidates.back();
+  for (double from : candidates)
+    if (test::beat_f_measure(after(truth, from, end_s), after(estimate, from - kTolerance_s, last + kTolerance_s)) == 1.0)
+      return from - change_s;
+  return std::numeric_limits<double>::infinity();
+}
+
+TEST(DaviesTracker, RelocksQuicklyAfterAThreeToFourTempoStep) {
+  // The synthesiser's drum-and-bass loop with an abrupt 3:4 (or 4:3) tempo
+  // step at the first bar line after 15 s. The paper's change rule alone
+  // waits for the new tempo to win the whole 6 s window and two analyses to
+  // agree (4-13 s here, or never: a slower step's double tempo wins), the
+  // fast_change rule for the newest half window. A step is seen at the first
+  // 1.5 s analysis whose newest half is mostly new tempo, so each step gets
+  // 3.5 s and the steps 3 s on average.
+  struct Step {
+    double bpm, step_bpm;
+    unsigned seed;
+  };
+  constexpr double kDuration_s = 30.0;
+  double sum_s = 0.0;
+  const std::vector<Step> steps = {{96, 72, 1}, {107, 80.25, 2}, {90, 120, 3}, {100, 75, 4},
+                                   {120, 90, 5}, {104, 78, 7},   {96, 128, 8}};
+  for (const Step& p : steps) {
+    const audio::SynthTrack t = audio::synth_track(
+        {.bpm = p.bpm, .duration_s = kDuration_s, .seed = p.seed, .step_bpm = p.step_bpm, .step_s = 15.0});
+    double change_s = -1.0;  // the last beat at the old tempo
+    for (std::size_t i = 1; i + 1 < t.beats_s.size() && change_s < 0; ++i)
+      if (std::abs((t.beats_s[i + 1] - t.beats_s[i]) - (t.beats_s[1] - t.beats_s[0])) > 0.01) change_s = t.beats_s[i];
+    ASSERT_GT(change_s, 14.0);
+    const Tracked r = track(t.samples);
+    const std::string name = std::to_string(int(p.bpm)) + " -> " + std::to_string(int(p.step_bpm)) + " BPM";
+    // Locked before the step, or the case says nothing about re-locking.
+    ASSERT_LT(relock_s(t.beats_s, r.times_s, kSettle_s, change_s), 60.0 / p.bpm) << name;
+    const double relock = relock_s(t.beats_s, r.times_s, change_s, kDuration_s - 1.0);
+    EXPECT_LE(relock, 3.5) << name << ", step at " << change_s << " s";
+    EXPECT_NEAR(r.last.bpm, p.step_bpm, 0.02 * p.step_bpm) << name;
+    sum_s += relock;
+  }
+  EXPECT_LE(sum_s / double(steps.size()), 3.0);
 }
 
 TEST(DaviesTracker, ANewTempoChoosesItsPhaseFreely) {

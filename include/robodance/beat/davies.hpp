@@ -21,7 +21,9 @@
 ///      prior (the predicted beat is the old tempo's). Measured (bench/live.sh,
 ///      6 changes): median re-lock 4.67 s -> 2.16 s (accel-02 5.03 s -> 0;
 ///      the stepchange tracks unchanged); corpus F of `--method paper`
-///      0.847 -> 0.848 (score.py). No default changed;
+///      0.847 -> 0.848 (score.py). No default changed. An extension for
+///      abrupt steps (DaviesConfig::fast_change) also compares the window's
+///      two halves, so a step is followed in about 3 s instead of 4-7 s;
 ///   5. beat alignment: the onset function, weighted towards recent samples,
 ///      cross-correlated with an impulse train at the period; the beats of the
 ///      next `step` samples are predicted from it and returned at once.
@@ -78,6 +80,43 @@ struct DaviesConfig {
   /// the general state notices it. Measured: aubio's 3 follows a 100 -> 130
   /// BPM step 1.5 s later (7.5 s instead of 6 s) for F +0.004 on the corpus.
   int change_frames = 2;
+  /// An extension of the paper for abrupt tempo steps. The rule above waits
+  /// for the new tempo to win the whole 6 s window: 4-7 s after a 3:4 step,
+  /// and a slower step's double tempo (nearer the Rayleigh peak) could win
+  /// instead. With fast_change, every analysis also compares the two halves
+  /// of the window (3 s each, comb filter bank on each half's ACF): when the
+  /// newest half prefers another period (Rayleigh prior) to the context's,
+  /// the newest half's ACF supports it (change_support), and the context
+  /// period's strength there has fallen below change_drop x its strength in
+  /// the older half, that period becomes the hypothesis at once. The paper's
+  /// rule still applies, but only when the newest half agrees (prefers the
+  /// new period to the old). Both rules read a new period at the metrical
+  /// level of the context: the octave (p/2, p, 2p) nearest it in ratio, but
+  /// a slower octave only when the signal agrees (the pulse's subdivision,
+  /// ACF at p/2 over ACF at p, in the newest half is nearer the context's
+  /// in the oldest half), since the ratio cannot tell 96 -> 144 BPM (72 at
+  /// double tempo) from 90 -> 140 BPM (a true step). Measured (bench/live.sh,
+  /// 16 tracks): stepchange re-lock 4.31 / 6.73 / inf s -> 2.49 / 2.24 /
+  /// 2.88 s (the double-tempo lock of stepchange-00 gone), accel tracks
+  /// still 0 s, median 2.16 -> 1.12 s, live F 0.844 -> 0.868; corpus F of
+  /// `--method paper` 0.848 -> 0.873 (bench/beat_accuracy.sh). Without the
+  /// octave rule stepchange-00 still never re-locks; with the ratio alone
+  /// 90 -> 140 is tracked at 70; without the agreement check the paper's
+  /// rule switched waltz-00 wrongly (F -0.009).
+  /// false: the paper's rule alone.
+  bool fast_change = true;
+  /// See fast_change. Measured (before change_support and the octave check):
+  /// 0.65..0.8 equal on the corpus; 0.5 left a
+  /// synthesised 96 -> 72 BPM step 5 s to re-lock (the old period's 4th comb
+  /// harmonic, one bar, is the new period's 3rd); 0.3 undid the stepchange-00/01 fix.
+  double change_drop = 0.7;
+  /// See fast_change: the least ACF of the newest half (over its lag 0) at
+  /// the new period for the half-window rule. A half that still mixes both
+  /// tempi has no clear period (a 100 -> 130 BPM step read 83 BPM at 0.11,
+  /// then 130 as its octave 65); a clean half has 0.45-0.95. Measured: 0 fails
+  /// that step (tests/dance/live_test.cpp), 0.15..0.2 equal (corpus F 0.873),
+  /// 0.25..0.3 corpus F 0.863, 0.5 stepchange-00 re-locks in 4.98 s.
+  double change_support = 0.2;
   double phase_sigma = 0.125; ///< context phase prior width, as a fraction of the beat period
   /// Half-life of the recency weighting of beat alignment (measured). Davies (and aubio)
   /// use one 120 BPM period, 0.5 s; on the development corpus that gives

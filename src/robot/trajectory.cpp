@@ -37,50 +37,48 @@ constexpr double kTickEpsilon = 1e-9;
 
 }  // namespace
 
-std::vector<double> de_boor_control_points(const std::vector<double>& x) {
-  const int N = int(x.size()) - 1;
-  if (N < 1) throw Error(kWhat, "a spline needs at least 2 points");
-  std::vector<double> d(static_cast<std::size_t>(N + 3), 0.0);
+namespace {
+
+// The spline's arithmetic on caller's storage (x: N + 1 points, d: N + 3, rhs
+// and c: N - 1 scratch, b: 4 N): a goal builds 14 joints x 2 of them, and
+// allocating per spline was a tenth of a learning move's cost.
+void de_boor_into(const double* x, int N, double* d, double* rhs, double* c) {
+  std::fill(d, d + N + 3, 0.0);
   if (N > 2) {
     // Tridiagonal (1 4 1) system for d[2..N]; Thomas algorithm (the matrix is
     // diagonally dominant, so no pivoting is needed).
     const int m = N - 1;
-    std::vector<double> rhs(static_cast<std::size_t>(m)), c(static_cast<std::size_t>(m));
-    for (int i = 0; i < m; ++i) rhs[std::size_t(i)] = 6.0 * x[std::size_t(i + 1)];
+    for (int i = 0; i < m; ++i) rhs[i] = 6.0 * x[i + 1];
     rhs[0] -= x[0];
-    rhs[std::size_t(m - 1)] -= x[std::size_t(N)];
+    rhs[m - 1] -= x[N];
     double denom = 4.0;
     c[0] = 1.0 / denom;
     rhs[0] /= denom;
     for (int i = 1; i < m; ++i) {
-      denom = 4.0 - c[std::size_t(i - 1)];
-      c[std::size_t(i)] = 1.0 / denom;
-      rhs[std::size_t(i)] = (rhs[std::size_t(i)] - rhs[std::size_t(i - 1)]) / denom;
+      denom = 4.0 - c[i - 1];
+      c[i] = 1.0 / denom;
+      rhs[i] = (rhs[i] - rhs[i - 1]) / denom;
     }
-    for (int i = m - 2; i >= 0; --i) rhs[std::size_t(i)] -= c[std::size_t(i)] * rhs[std::size_t(i + 1)];
-    for (int i = 0; i < m; ++i) d[std::size_t(i + 2)] = rhs[std::size_t(i)];
+    for (int i = m - 2; i >= 0; --i) rhs[i] -= c[i] * rhs[i + 1];
+    for (int i = 0; i < m; ++i) d[i + 2] = rhs[i];
   } else {
     // bezier.py's short case: one unknown from 6 x1 - x0 alone (for N = 2 the
     // natural spline would also subtract x2; the server does not).
     d[2] = (6.0 * x[1] - x[0]) / 4.0;
   }
   d[0] = x[0];
-  d[std::size_t(N + 2)] = x[std::size_t(N)];
+  d[N + 2] = x[N];
   d[1] = (2.0 / 3.0) * x[0] + (1.0 / 3.0) * d[2];
   // For N = 1 this overwrites d[2] with a value computed from the new d[1], as bezier.py does.
-  d[std::size_t(N + 1)] = (1.0 / 3.0) * d[std::size_t(N)] + (2.0 / 3.0) * x[std::size_t(N)];
-  return d;
+  d[N + 1] = (1.0 / 3.0) * d[N] + (2.0 / 3.0) * x[N];
 }
 
-std::vector<double> bezier_coefficients(const std::vector<double>& x, const std::vector<double>& d) {
-  const int N = int(x.size()) - 1;
-  if (N < 1 || d.size() != std::size_t(N + 3)) throw Error(kWhat, "bezier coefficients: sizes do not match");
-  std::vector<double> b(static_cast<std::size_t>(4 * N));
+void bezier_into(const double* x, const double* d, int N, double* b) {
   for (int i = 0; i < N; ++i) {
-    double* s = &b[std::size_t(4 * i)];
-    const std::size_t j = std::size_t(i + 2);  // bezier.py's d_pts_i
-    s[0] = x[std::size_t(i)];
-    s[3] = x[std::size_t(i + 1)];
+    double* s = b + 4 * i;
+    const int j = i + 2;  // bezier.py's d_pts_i
+    s[0] = x[i];
+    s[3] = x[i + 1];
     if (i == 0) {
       s[1] = d[j - 1];
       s[2] = 0.5 * d[j - 1] + 0.5 * d[j];
@@ -92,6 +90,23 @@ std::vector<double> bezier_coefficients(const std::vector<double>& x, const std:
       s[2] = (1.0 / 3.0) * d[j - 1] + (2.0 / 3.0) * d[j];
     }
   }
+}
+
+}  // namespace
+
+std::vector<double> de_boor_control_points(const std::vector<double>& x) {
+  const int N = int(x.size()) - 1;
+  if (N < 1) throw Error(kWhat, "a spline needs at least 2 points");
+  std::vector<double> d(std::size_t(N + 3)), rhs(std::size_t(std::max(N - 1, 1))), c(rhs.size());
+  de_boor_into(x.data(), N, d.data(), rhs.data(), c.data());
+  return d;
+}
+
+std::vector<double> bezier_coefficients(const std::vector<double>& x, const std::vector<double>& d) {
+  const int N = int(x.size()) - 1;
+  if (N < 1 || d.size() != std::size_t(N + 3)) throw Error(kWhat, "bezier coefficients: sizes do not match");
+  std::vector<double> b(static_cast<std::size_t>(4 * N));
+  bezier_into(x.data(), d.data(), N, b.data());
   return b;
 }
 
@@ -158,12 +173,19 @@ void CommandedTrajectory::add_group(int begin, const JointVector& current, std::
   const int n_seg = int(g.points.size()) - 1;
   const int n_dim = g.has_velocities ? 2 : 1;
   g.coeffs.assign(std::size_t(n_dim * g.count * n_seg * 4), 0.0);
-  std::vector<double> x(g.points.size());
+  // One scratch for every joint's spline (see de_boor_into).
+  const std::size_t n_pts = g.points.size();
+  std::vector<double> scratch(n_pts + (n_pts + 2) + 2 * std::max<std::size_t>(n_pts - 2, 1) + 4 * (n_pts - 1));
+  double* x = scratch.data();
+  double* d = x + n_pts;
+  double* rhs = d + n_pts + 2;
+  double* cs = rhs + std::max<std::size_t>(n_pts - 2, 1);
+  double* b = cs + std::max<std::size_t>(n_pts - 2, 1);
   for (int dim = 0; dim < n_dim; ++dim) {
     for (int j = 0; j < g.count; ++j) {
-      for (std::size_t k = 0; k < g.points.size(); ++k)
-        x[k] = dim == 0 ? g.points[k].positions[j] : g.points[k].velocities[j];
-      const std::vector<double> b = bezier_coefficients(x, de_boor_control_points(x));
+      for (std::size_t k = 0; k < n_pts; ++k) x[k] = dim == 0 ? g.points[k].positions[j] : g.points[k].velocities[j];
+      de_boor_into(x, n_seg, d, rhs, cs);
+      bezier_into(x, d, n_seg, b);
       // Stored in the power basis c0 + c1 u + c2 u^2 + c3 u^3 (the same cubic),
       // which costs three multiply-adds to evaluate at every tick, with the
       // joints innermost so that a tick evaluates all joints at once.
@@ -202,7 +224,15 @@ void CommandedTrajectory::eval(double tau, double* q, double* qdot) const {
     double* gv = qdot + g.begin;
     // bisect.bisect(pnt_times, tau): the number of point times <= tau; from
     // the last point's time on, that is the last point.
-    const int idx = int(std::upper_bound(g.times.begin(), g.times.end(), tau) - g.times.begin());
+    const double* t = g.times.data();
+    int idx;
+    if (g.hint + 1 < n_points && t[g.hint] <= tau && tau < t[g.hint + 1])
+      idx = g.hint + 1;
+    else if (g.hint + 2 < n_points && t[g.hint + 1] <= tau && tau < t[g.hint + 2])
+      idx = g.hint + 2;
+    else
+      idx = int(std::upper_bound(g.times.begin(), g.times.end(), tau) - g.times.begin());
+    g.hint = std::clamp(idx - 1, 0, std::max(n_points - 2, 0));
     if (idx <= 0 || idx >= n_points) {
       const TrajectoryPoint& p = idx <= 0 ? g.points.front() : g.points.back();
       for (int j = 0; j < g.count; ++j) {

@@ -95,6 +95,10 @@ class CommandedTrajectory {
     std::vector<TrajectoryPoint> points;
     std::vector<double> times;     ///< time_from_start of each point
     std::vector<double> coeffs;    ///< each segment's cubic in the power basis [dim][segment][4][joint], dim 0 positions, 1 velocities
+    /// The segment the last evaluation found: ticks come in order, so the
+    /// next one is almost always in it or the one after (checked, so any
+    /// order still gives the bisection's answer). A cache: not for two threads.
+    mutable int hint = 0;
   };
   void add_group(int begin, const JointVector& current, std::vector<TrajectoryPoint> goal);
   void eval(double tau, double* q, double* qdot) const;

@@ -3,10 +3,12 @@
 #include "video.hpp"
 
 #include <filesystem>
+#include <fstream>
 #include <memory>
 
 #include "common.hpp"
 #include "robodance/dance/export.hpp"
+#include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
 #ifdef ROBODANCE_HAVE_MUJOCO
 #include "robodance/dance/video.hpp"
@@ -87,16 +89,44 @@ void render_sheet(const robot::PoseSet& poses, const std::string& png_path) {
 #endif
 }
 
+// A session log (robodance live --log) starts with its {"session": ...} line;
+// a choreography is one JSON object of another shape.
+bool is_session_log(const std::string& path) {
+  std::ifstream in(path);
+  std::string first;
+  std::getline(in, first);
+  const std::string key = "\"session\"";
+  const auto at = first.find_first_not_of(" \t{");
+  return at != std::string::npos && first.compare(at, key.size(), key) == 0;
+}
+
 void register_render_command(CLI::App& app) {
   static std::string json, audio;
   static VideoOptions o;
-  auto* r = app.add_subcommand("render", "Render a choreography (from 'robodance dance -o') with its music to a video");
-  r->add_option("DANCE", json, "Choreography JSON")->required()->check(CLI::ExistingFile);
-  r->add_option("FILE", audio, "The music it was danced to")->required();
+  auto* r = app.add_subcommand(
+      "render", "Render a choreography (from 'robodance dance -o') or a live session log ('robodance live --log') "
+                "to a video");
+  r->add_option("DANCE", json, "Choreography JSON, or a live session log (JSON Lines)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  r->add_option("FILE", audio, "The music it was danced to (a session log without it: a silent video)");
   r->add_option("-o,--output", o.video, "MP4 to write")->required();
   r->add_option("--poster", o.poster, "Also render one frame to this PNG");
   r->add_option("--size", o.size, "Video size WxH")->capture_default_str();
   r->callback([] {
+    if (is_session_log(json)) {
+      const dance::LiveLog log = dance::read_live_log(json);
+      if (log.moves.empty()) throw Error(json, "the session has no moves to show (was it run with --dance?)");
+#ifdef ROBODANCE_HAVE_MUJOCO
+      // The moves as the session's backend made them, drawn on the MuJoCo model.
+      robot::MujocoBackend sim(robot::baxter());
+      render_clip(sim, dance::motion_clip(log), audio, std::filesystem::path(json).filename().string(), o);
+#else
+      no_renderer(o.video);
+#endif
+      return;
+    }
+    if (audio.empty()) throw Error("FILE", "a choreography is rendered with its music: give the audio file");
     const dance::Choreography c = dance::read_choreography(json);
 #ifdef ROBODANCE_HAVE_MUJOCO
     robot::MujocoBackend sim(robot::baxter());

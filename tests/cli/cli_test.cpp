@@ -313,6 +313,33 @@ TEST_F(Cli, DanceVideoOnThePhysicsBackend) {
   EXPECT_NE(probe.out.find("audio"), std::string::npos) << probe.out;
   EXPECT_TRUE(std::filesystem::exists(poster));
 }
+
+// The "a session log can be turned into a video afterwards".
+TEST_F(Cli, ALiveSessionLogRendersToAVideo) {
+  if (run_command("command -v ffprobe").status != 0) GTEST_SKIP() << "ffprobe is not installed";
+  TempDir d;
+  const std::string clip = d.file("clip.wav"), log = d.file("session.jsonl"), video = d.file("live.mp4");
+  // 9 s: a move or two after the 6 s of context, and a short render.
+  const auto t = robodance::audio::synth_track({.bpm = 120, .duration_s = 9});
+  robodance::audio::write_wav(clip, t.samples, t.sample_rate, 1);
+  auto r = run_command(kCli + " live --input " + q(clip) + " --speed 0 --dance --log " + q(log));
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = run_command(kCli + " render " + q(log) + " " + q(clip) + " -o " + q(video) + " --size 160x90");
+  ASSERT_EQ(r.status, 0) << r.err;
+  auto probe = run_command("ffprobe -v error -show_entries stream=codec_type,width,height -of csv=p=0 " + q(video));
+  EXPECT_NE(probe.out.find("video,160,90"), std::string::npos) << probe.out;
+  EXPECT_NE(probe.out.find("audio"), std::string::npos) << probe.out;
+  // Without the music: a silent video; a choreography without it: an error.
+  r = run_command(kCli + " render " + q(log) + " -o " + q(d.file("silent.mp4")) + " --size 160x90");
+  ASSERT_EQ(r.status, 0) << r.err;
+  probe = run_command("ffprobe -v error -show_entries stream=codec_type -of csv=p=0 " + q(d.file("silent.mp4")));
+  EXPECT_EQ(probe.out.find("audio"), std::string::npos) << probe.out;
+  ASSERT_EQ(run_command(kCli + " dance " + q(clip) + " --moves 100 -o " + q(d.file("d.json"))).status, 0);
+  r = run_command(kCli + " render " + q(d.file("d.json")) + " -o " + q(d.file("x.mp4")));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("give the audio file"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(d.file("x.mp4")));
+}
 #endif
 
 }  // namespace

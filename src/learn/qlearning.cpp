@@ -5,6 +5,8 @@
 #include <limits>
 #include <numeric>
 #include <optional>
+#include <stop_token>
+#include <thread>
 
 #include "robodance/error.hpp"
 
@@ -104,6 +106,26 @@ LearningResult learn(robot::Backend& backend, const robot::PoseSet& poses, Secon
   robot::PathMemo& paths = memo ? *memo : *own_memo;
   const int n = poses.size();
   const Seconds window = cfg.beats_per_move * beat_period_s;
+  // The moves from rest at a pose, the common case, checked on another core
+  // ahead of the learner (which checks itself whatever is not there yet).
+  // Declared after what it uses: stopped and joined before they go.
+  std::jthread prefetch;
+  if (cfg.prefetch_paths)
+    prefetch = std::jthread([&, window](std::stop_token stop) {
+      try {
+        for (int k = 0; k < n; ++k) {
+          const int i = (cfg.start_pose + k) % n;
+          for (int j = 0; j < n && !stop.stop_requested(); ++j) {
+            if (j == i) continue;
+            const robot::JointVector& from = poses.poses[std::size_t(i)].q;
+            const robot::JointVector& target = poses.poses[std::size_t(j)].q;
+            paths.check(from, target, robot::move_profiles(model, from, target, window, cfg.command));
+          }
+        }
+      } catch (...) {
+        // The learner meets the same error in its own check, and reports it.
+      }
+    });
 
   LearningResult out;
   out.table = QTable::for_poses(poses, cfg.initial_q);

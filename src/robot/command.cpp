@@ -197,22 +197,37 @@ PathMemo::PathMemo(Model model, const CollisionConfig& cfg) : model_(std::move(m
 const std::optional<Contact>& PathMemo::check(const JointVector& from, const JointVector& target,
                                               const std::array<Seconds, kArms>& profile_s) {
   std::string key = key_of(from, target, profile_s);
-  auto it = memo_.find(key);
-  if (it != memo_.end()) {
-    ++hits_;
-    return it->second;
-  }
-  // Equal profiles sweep the straight path, whose verdict is the same both
-  // ways to the bit (find_path_collision): the way back's "free" answers this
-  // one. (A contact is looked for again: the first one depends on the direction.)
-  if (profile_s[0] == profile_s[1]) {
-    const auto back = memo_.find(key_of(target, from, profile_s));
-    if (back != memo_.end() && !back->second) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = memo_.find(key);
+    if (it != memo_.end()) {
       ++hits_;
-      return back->second;
+      return it->second;
+    }
+    // Equal profiles sweep the straight path, whose verdict is the same both
+    // ways to the bit (find_path_collision): the way back's "free" answers this
+    // one. (A contact is looked for again: the first one depends on the direction.)
+    if (profile_s[0] == profile_s[1]) {
+      const auto back = memo_.find(key_of(target, from, profile_s));
+      if (back != memo_.end() && !back->second) {
+        ++hits_;
+        return back->second;
+      }
     }
   }
-  return memo_.emplace(std::move(key), find_move_collision(model_, from, target, profile_s, cfg_)).first->second;
+  std::optional<Contact> answer = find_move_collision(model_, from, target, profile_s, cfg_);
+  std::lock_guard<std::mutex> lock(mutex_);
+  return memo_.try_emplace(std::move(key), std::move(answer)).first->second;
+}
+
+std::size_t PathMemo::size() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return memo_.size();
+}
+
+std::size_t PathMemo::hits() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return hits_;
 }
 
 MoveCommand make_move_command(const Model& model, const JointVector& from, const JointVector& target, Seconds start_s,

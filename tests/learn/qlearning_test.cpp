@@ -9,6 +9,8 @@
 #include "robodance/error.hpp"
 #include "robodance/robot/command.hpp"
 #include "robodance/robot/kinematic_backend.hpp"
+#include "robodance/robot/model.hpp"
+#include "robodance/robot/poses.hpp"
 #include "robot/small_model.hpp"
 
 namespace robodance::learn {
@@ -104,6 +106,23 @@ TEST(Learn, TheSameSeedGivesTheSameTable) {
   EXPECT_EQ(a.actions, b.actions);
   cfg.seed = 2;
   EXPECT_NE(learn_small(kBeat180, cfg).actions, a.actions);
+}
+
+TEST(Learn, PrefetchedPathChecksGiveTheSameLearning) {
+  // The prefetch thread fills the memo with the same answers the learner
+  // would compute itself: the same table, move for move, on Baxter's 21 poses.
+  const robot::Model m = robot::baxter();
+  const robot::PoseSet poses = robot::baxter_poses();
+  QLearningConfig with, without;
+  with.moves = without.moves = 300;
+  without.prefetch_paths = false;
+  robot::PathMemo memo_with(m), memo_without(m);
+  robot::KinematicBackend a(m), b(m);
+  const LearningResult x = learn(a, poses, 60.0 / 113.0, with, {}, &memo_with);
+  const LearningResult y = learn(b, poses, 60.0 / 113.0, without, {}, &memo_without);
+  EXPECT_EQ(x.table.values(), y.table.values());
+  EXPECT_EQ(x.actions, y.actions);
+  EXPECT_EQ(x.rewards, y.rewards);
 }
 
 /// Whether pose `to` is reached from rest at pose `from` in `window`, by one move on its own.

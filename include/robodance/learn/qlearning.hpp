@@ -68,6 +68,10 @@ struct QLearningConfig {
   Seconds settle_s = 1.0;           ///< rest after a move's last goal ends before the next move
   int curve_window = 50;            ///< moves in the learning curve's moving average
   robot::CommandConfig command;     ///< the safety gate's settings
+  /// Check the swept paths of every pose pair from rest on a second thread,
+  /// ahead of the moves that need them (a third of a cold learning's work on
+  /// Baxter): the same answers in the memo, so the same table, sooner.
+  bool prefetch_paths = true;
 };
 
 /// What happened in one move, and its reward.

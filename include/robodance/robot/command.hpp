@@ -27,6 +27,7 @@
 #pragma once
 #include <cstddef>
 #include <array>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -84,19 +85,25 @@ bool same_geometry(const Model& a, const Model& b);
 /// path the other way (whose verdict find_path_collision makes the same to the
 /// bit), so the memo never changes what the gate decides. Keeps its own copy of the model; make_move_command() refuses a
 /// memo made for a model of other geometry or another collision config.
+///
+/// Thread-safe: a second thread may fill it ahead of a learner (learn::learn's
+/// prefetch). A check runs outside the lock; two threads that compute the
+/// same path keep the first answer (they are the same).
 class PathMemo {
  public:
   explicit PathMemo(Model model, const CollisionConfig& cfg = {});
+  /// The reference stays valid for the memo's life (entries are never erased).
   const std::optional<Contact>& check(const JointVector& from, const JointVector& target,
                                       const std::array<Seconds, kArms>& profile_s);
-  std::size_t size() const { return memo_.size(); }
-  std::size_t hits() const { return hits_; }
+  std::size_t size() const;
+  std::size_t hits() const;
   const Model& model() const { return model_; }
   const CollisionConfig& config() const { return cfg_; }
 
  private:
   Model model_;
   CollisionConfig cfg_;
+  mutable std::mutex mutex_;
   std::unordered_map<std::string, std::optional<Contact>> memo_;  ///< key: the bytes of the inputs
   std::size_t hits_ = 0;
 };

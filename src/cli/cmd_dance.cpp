@@ -189,6 +189,7 @@ void run_dance(const DanceOptions& o) {
   dance::ChoreographyConfig cfg;
   cfg.policy = dance::parse_policy(o.policy);
   cfg.seed = o.seed;
+  cfg.move_margin_s = move_margin_s(*backend);
   const bool rendering = !o.video.video.empty() || !o.video.poster.empty();
   cfg.record_hz = (!o.trajectory.empty() || rendering) ? 100.0 : 0.0;
   const dance::Choreography ch = dance::choreograph(*dancer, poses, table, track.beats, cfg);

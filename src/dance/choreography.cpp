@@ -157,7 +157,12 @@ Choreography choreograph(robot::Backend& backend, const robot::PoseSet& poses, c
     move.from_name = poses.poses[std::size_t(move.from)].name;
     const Seconds duration = move.end_s - move.start_s;
     move.held = true;
-    for (int a : preference(cfg.policy, table, move.from, last_used, cfg.varied_tolerance, rng)) {
+    std::vector<int> candidates = preference(cfg.policy, table, move.from, last_used, cfg.varied_tolerance, rng);
+    if (cfg.move_margin_s > 0.0)
+      std::stable_partition(candidates.begin(), candidates.end(), [&](int a) {
+        return robot::fits_in(model, q, poses.poses[std::size_t(a)].q, duration - cfg.move_margin_s, cfg.command);
+      });
+    for (int a : candidates) {
       const robot::JointVector& target = poses.poses[std::size_t(a)].q;
       if (paths.check(q, target, robot::move_profiles(model, q, target, duration, cfg.command))) continue;  // refused
       const robot::MoveCommand cmd = robot::make_move_command(model, q, target, move.start_s, duration, cfg.command, paths);

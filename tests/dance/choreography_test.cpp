@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "robodance/error.hpp"
+#include "robodance/robot/command.hpp"
 #include "robodance/robot/kinematic_backend.hpp"
 #include "robot/small_model.hpp"
 
@@ -115,6 +116,33 @@ TEST(Choreography, TakesTheNextMoveWhenTheGateRefusesTheBest) {
   ASSERT_FALSE(c.moves.empty());
   EXPECT_EQ(c.moves[0].to_name, "side");
   EXPECT_FALSE(c.moves[0].held);
+}
+
+TEST(Choreography, OnARealRobotTheMovesThatFitInWhatItsBackendGivesComeFirst) {
+  // "far" is the table's favourite and fits in 4 beats, but not in 4 beats
+  // less the backend's margin; "near" fits in both.
+  const robot::Model m = small_model();
+  robot::PoseSet poses;
+  poses.poses.push_back({"home", test::small_q(0, 0, 0, 0)});
+  poses.poses.push_back({"far", test::small_q(1.2, 0, 0, 0)});
+  poses.poses.push_back({"near", test::small_q(0.3, 0, 0, 0)});
+  const double t_far = robot::min_profile_duration(m, poses.poses[0].q, poses.poses[1].q);
+  const double t_near = robot::min_profile_duration(m, poses.poses[0].q, poses.poses[2].q);
+  ASSERT_LT(t_near, t_far);
+  const double move_s = t_far + 0.2, bpm = 240.0 / move_s;
+  learn::QTable table = learn::QTable::for_poses(poses);
+  table.set(0, 1, 20.0);
+  table.set(0, 2, 15.0);
+  ChoreographyConfig cfg;
+  robot::KinematicBackend b0(m);
+  const Choreography plain = choreograph(b0, poses, table, grid(bpm, 3 * move_s), cfg);
+  ASSERT_FALSE(plain.moves.empty());
+  EXPECT_EQ(plain.moves[0].to_name, "far");
+  cfg.move_margin_s = move_s - 0.5 * (t_far + t_near);
+  robot::KinematicBackend b1(m);
+  const Choreography real = choreograph(b1, poses, table, grid(bpm, 3 * move_s), cfg);
+  ASSERT_FALSE(real.moves.empty());
+  EXPECT_EQ(real.moves[0].to_name, "near");
 }
 
 TEST(Choreography, LearnsWithThePeriodOfTheTrackTightWindows) {

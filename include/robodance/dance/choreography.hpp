@@ -50,6 +50,11 @@ struct ChoreographyConfig {
   double varied_tolerance = 0.5;   ///< without observations: Q below the state's best by at most this is a candidate
   double record_hz = 100.0;        ///< trace rate asked of the backend (0: no trace)
   robot::CommandConfig command;    ///< the safety gate's settings
+  /// > 0 on a real robot: the part of each move's beats its backend cannot
+  /// give the arms (RosBackend::settle_s()). The moves that fit in what is
+  /// left are then preferred: a move that cannot arrive leaves the arms
+  /// moving when the next is sent, which the robot refuses.
+  Seconds move_margin_s = 0.0;
 };
 
 struct DanceMove {

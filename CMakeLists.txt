@@ -13,6 +13,7 @@ include(Dependencies)
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/robodance/version.hpp @ONLY)
 
 add_subdirectory(src)
+add_subdirectory(train)
 if(ROBODANCE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

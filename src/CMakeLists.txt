@@ -23,7 +23,25 @@ endfunction()
 
 robodance_layer(util)
 robodance_layer(audio DEPS robodance_util PRIVATE_DEPS PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::PORTAUDIO)
-robodance_layer(beat  DEPS robodance_audio Threads::Threads PRIVATE_DEPS PkgConfig::FFTW3F)
+robodance_layer(beat  DEPS robodance_audio Threads::Threads
+                PRIVATE_DEPS PkgConfig::FFTW3F Eigen3::Eigen nlohmann_json::nlohmann_json)
+# The shipped beat networks (data/beat_tcn*.rdnn, see train/) compiled into
+# the beat layer; without a file the learned method says so when asked for.
+function(robodance_embed_model file function)
+  set(model ${PROJECT_SOURCE_DIR}/data/${file})
+  set(cpp ${PROJECT_BINARY_DIR}/generated/${function}.cpp)
+  set(deps ${PROJECT_SOURCE_DIR}/cmake/EmbedFile.cmake)
+  if(EXISTS ${model})
+    list(APPEND deps ${model})
+  endif()
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${model})
+  add_custom_command(OUTPUT ${cpp}
+    COMMAND ${CMAKE_COMMAND} -DIN=${model} -DOUT=${cpp} -DNAME=${function} -P ${PROJECT_SOURCE_DIR}/cmake/EmbedFile.cmake
+    DEPENDS ${deps} COMMENT "Embedding ${file}")
+  target_sources(robodance_beat PRIVATE ${cpp})
+endfunction()
+robodance_embed_model(beat_tcn.rdnn builtin_network_bytes)
+robodance_embed_model(beat_tcn_causal.rdnn builtin_causal_network_bytes)
 robodance_layer(robot DEPS robodance_util Eigen3::Eigen PRIVATE_DEPS urdfdom::urdfdom_model)
 robodance_layer(learn DEPS robodance_robot PRIVATE_DEPS nlohmann_json::nlohmann_json)
 robodance_layer(dance DEPS robodance_beat robodance_learn nlohmann_json::nlohmann_json PRIVATE_DEPS PkgConfig::CAIRO)

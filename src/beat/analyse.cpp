@@ -1,7 +1,8 @@
 // The one call the command line and the dance use: a file in, its beats out,
-// by the method asked for. Both methods stream the file (bounded memory).
+// by the method asked for. Every method streams the file (bounded memory).
 #include "robodance/audio/decoder.hpp"
 #include "robodance/beat/beats.hpp"
+#include "robodance/beat/learned.hpp"
 #include "robodance/beat/multifeature.hpp"
 #include "robodance/beat/paper.hpp"
 
@@ -11,14 +12,21 @@ Beats analyse_file(const std::string& path, const AnalyseConfig& cfg) {
   audio::StreamConfig scfg;
   scfg.sample_rate = cfg.sample_rate;
   scfg.on_progress = cfg.on_progress;
-  audio::MonoStream stream(path, scfg);
   // The causal tracker is the paper's two-state model: it is what runs live,
   // whatever offline method is chosen.
   if (cfg.realtime || cfg.method == Method::paper) {
+    audio::MonoStream stream(path, scfg);
     PaperConfig pcfg;
     pcfg.tracker.sample_rate = cfg.sample_rate;
     return track_paper(stream, pcfg);
   }
+  if (cfg.method == Method::learned) {
+    const auto net = BeatNetwork::load_default();
+    scfg.sample_rate = net->features().sample_rate;  // the rate it was trained at
+    audio::MonoStream stream(path, scfg);
+    return track_learned(stream, *net);
+  }
+  audio::MonoStream stream(path, scfg);
   MultifeatureConfig mcfg;
   mcfg.sample_rate = cfg.sample_rate;
   return track_multifeature(stream, mcfg);

@@ -5,10 +5,19 @@ namespace robodance::beat {
 
 Method parse_method(const std::string& name) {
   if (name == "paper") return Method::paper;
-  if (name == "multifeature" || name == "default") return Method::multifeature;
-  throw Error("--method", "unknown beat method '" + name + "' (paper, multifeature)");
+  if (name == "multifeature") return Method::multifeature;
+  if (name == "learned") return Method::learned;
+  if (name == "default") return default_method;
+  throw Error("--method", "unknown beat method '" + name + "' (paper, multifeature, learned, default)");
 }
 
-const char* to_string(Method m) { return m == Method::paper ? "paper" : "multifeature"; }
+const char* to_string(Method m) {
+  switch (m) {
+    case Method::paper: return "paper";
+    case Method::multifeature: return "multifeature";
+    case Method::learned: return "learned";
+  }
+  return "?";
+}
 
 }  // namespace robodance::beat

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <complex>
 
+#include "log_filterbank.hpp"
 #include "robodance/beat/multifeature.hpp"
 #include "robodance/beat/stft.hpp"
 #include "robodance/error.hpp"
@@ -15,10 +16,8 @@ struct MultifeatureOnset::Impl {
   MultifeatureConfig cfg;
   Stft stft;
   float mag_scale;                 // |X| * mag_scale = amplitude of a sine at that bin (Hann, frame)
-  int first_bin = 0, last_bin = 0; // filterbank bins [first, last)
-  std::vector<int> band_of_bin;    // band index of bins first..last-1
+  detail::LogFilterbank bank;
   std::vector<int> region_of_band; // 0 low, 1 mid, 2 high
-  std::vector<float> band_width;   // bins per band
   int bands = 0;
   std::vector<float> band_sum;     // scratch
   std::vector<std::vector<float>> log_bands;  // ring of the last flux_lag+1 log-band vectors
@@ -31,30 +30,16 @@ struct MultifeatureOnset::Impl {
   long frames_seen = 0;
   OnsetFeatures out;
 
-  explicit Impl(const MultifeatureConfig& c) : cfg((c.validate(), c)), stft(c.stft()) {
+  explicit Impl(const MultifeatureConfig& c)
+      : cfg((c.validate(), c)),
+        stft(c.stft()),
+        bank(c.sample_rate, c.frame, c.min_freq_hz, c.max_freq_hz, c.bands_per_octave) {
     mag_scale = 4.0f / float(cfg.frame);
-    const double bin_hz = double(cfg.sample_rate) / cfg.frame;
-    const double nyquist = cfg.sample_rate / 2.0;
-    const double top_hz = std::min(cfg.max_freq_hz, nyquist);
-    first_bin = std::max(1, int(std::ceil(cfg.min_freq_hz / bin_hz)));
-    last_bin = std::min(cfg.frame / 2, int(std::floor(top_hz / bin_hz)) + 1);
-    if (last_bin <= first_bin + 2) throw Error("multifeature", "frame too short for the filterbank range");
-    // Log-spaced bands; a band narrower than a bin would repeat its neighbour,
-    // so empty bands are dropped and the indices renumbered.
-    int prev_raw = -1;
-    for (int k = first_bin; k < last_bin; ++k) {
-      const double f = k * bin_hz;
-      const int raw = int(std::floor(cfg.bands_per_octave * std::log2(f / cfg.min_freq_hz)));
-      if (raw != prev_raw) {
-        ++bands;
-        const int region = f < cfg.low_split_hz ? 0 : (f < cfg.high_split_hz ? 1 : 2);
-        region_of_band.push_back(region);
-        band_width.push_back(0.0f);
-        prev_raw = raw;
-      }
-      band_of_bin.push_back(bands - 1);
-      band_width.back() += 1.0f;
+    for (int b = 0; b < bank.bands; ++b) {
+      const double f = bank.band_low_hz[b];
+      region_of_band.push_back(f < cfg.low_split_hz ? 0 : (f < cfg.high_split_hz ? 1 : 2));
     }
+    bands = bank.bands;
     band_sum.assign(bands, 0.0f);
     log_bands.assign(cfg.flux_lag + 1, std::vector<float>(bands, 0.0f));
     const std::size_t nb = std::size_t(cfg.frame / 2 + 1);
@@ -69,9 +54,8 @@ struct MultifeatureOnset::Impl {
 
   void push(std::span<const float> hop) {
     const auto X = stft.push(hop);
-    // Filterbank and complex domain in one pass over the bins, on plain
+    // Magnitudes and complex domain in one pass over the bins, on plain
     // floats (std::abs of a complex is hypotf: most of the time otherwise).
-    std::fill(band_sum.begin(), band_sum.end(), 0.0f);
     float cd = 0.0f;
     constexpr float tiny = 1e-12f;
     const int nbins = int(X.size());
@@ -106,9 +90,8 @@ struct MultifeatureOnset::Impl {
       m1[k] = m;
       mag[k] = m;
     }
-    for (int k = first_bin; k < last_bin; ++k) band_sum[band_of_bin[k - first_bin]] += magnitude[k];
     std::vector<float>& cur = log_bands[ring_pos];
-    for (int b = 0; b < bands; ++b) cur[b] = std::log1p(float(cfg.log_gain) * band_sum[b] / band_width[b]);
+    bank.apply(magnitude.data(), float(cfg.log_gain), band_sum.data(), cur.data());
     const std::vector<float>& old = log_bands[(ring_pos + 1) % (cfg.flux_lag + 1)];
     float flux[3] = {0.0f, 0.0f, 0.0f};
     if (frames_seen >= cfg.flux_lag) {

@@ -21,7 +21,7 @@ namespace {
 struct BeatOptions {
   std::vector<std::string> files;
   std::string format = "txt";
-  std::string method = "multifeature";
+  std::string method = "default";
   bool realtime = false;
   int jobs = 1;
   std::string output;
@@ -30,9 +30,10 @@ struct BeatOptions {
 void add_analysis_options(CLI::App* cmd, BeatOptions& o) {
   cmd->add_option("FILE", o.files, "Audio files (WAV, FLAC, Ogg Vorbis, Opus, MP3)")->required();
   cmd->add_option("--method", o.method,
-                  "paper: the paper's Davies two-state tracker; multifeature (default): multi-band onsets and "
-                  "joint tempo/phase decoding over the whole file")
-      ->check(CLI::IsMember({"paper", "multifeature", "default"}))
+                  "paper: the paper's Davies two-state tracker; multifeature: multi-band onsets and joint "
+                  "tempo/phase decoding over the whole file; learned: a trained beat network and a tempo-phase DBN; "
+                  "default: " + std::string(beat::to_string(beat::default_method)))
+      ->check(CLI::IsMember({"paper", "multifeature", "learned", "default"}))
       ->capture_default_str();
   cmd->add_flag("--realtime", o.realtime, "The causal streaming tracker's beats (each predicted from the past 6 s)");
   cmd->add_option("-j,--jobs", o.jobs, "Files analysed in parallel")->check(CLI::Range(1, 64))->capture_default_str();
@@ -157,11 +158,11 @@ void register_beat_commands(CLI::App& app) {
   t->add_option("-o,--output", tempo.output, "Write to this file instead of standard output");
   t->callback([] { run_tempo(tempo); });
 
-  static std::string plot_file, plot_out, plot_method = "multifeature";
+  static std::string plot_file, plot_out, plot_method = "default";
   auto* p = app.add_subcommand("plot", "Draw the paper's Figure 2 for a file: waveform, STFT, onset function, beats");
   p->add_option("FILE", plot_file, "Audio file")->required();
   p->add_option("-o,--output", plot_out, "PNG to write")->required();
-  p->add_option("--method", plot_method, "Beat method")->check(CLI::IsMember({"paper", "multifeature", "default"}));
+  p->add_option("--method", plot_method, "Beat method")->check(CLI::IsMember({"paper", "multifeature", "learned", "default"}));
   p->callback([] {
     beat::AnalyseConfig cfg;
     cfg.method = beat::parse_method(plot_method);

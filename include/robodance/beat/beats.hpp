@@ -12,9 +12,12 @@ namespace robodance::beat {
 
 enum class Method {
   paper,       ///< Davies & Plumbley two-state model on the complex-domain onset function (the paper, section 4)
-  multifeature ///< the default: multi-band flux + complex-domain onsets, joint tempo/phase decoding over the whole file
+  multifeature, ///< DSP: multi-band flux + complex-domain onsets, joint tempo/phase decoding over the whole file
+  learned       ///< a trained beat/downbeat network (TCN) decoded by a tempo-phase DBN (learned.hpp)
 };
-Method parse_method(const std::string& name);  ///< "paper" | "multifeature" | "default"; throws Error
+Method parse_method(const std::string& name);  ///< "paper" | "multifeature" | "learned" | "default"; throws Error
+/// The method `default` means.
+constexpr Method default_method = Method::multifeature;
 const char* to_string(Method m);
 
 struct TempoPoint {
@@ -34,7 +37,7 @@ struct Beats {
 };
 
 struct AnalyseConfig {
-  Method method = Method::multifeature;
+  Method method = default_method;
   bool realtime = false;   ///< causal tracker: the beats as the streaming object predicted them
   int sample_rate = 44100; ///< analysis rate [Hz]
   /// Seconds of the file decoded so far and its duration, after each block. Nullable.

@@ -1,0 +1,276 @@
+/// \file learned.hpp
+/// The learned beat tracker: a small temporal convolutional network turns a
+/// log-frequency spectrogram (100 frames/s) into beat and downbeat
+/// activations; a dynamic Bayesian network over (beat period, position in the
+/// beat) decodes them into beats (Böck, Krebs & Widmer, ISMIR 2014-2016; Böck
+/// & Davies, ISMIR 2020). Offline it is Viterbi-decoded over the whole file;
+/// live, the same state space is filtered forward frame by frame.
+///
+/// The network's weights are a versioned file (`data/beat_tcn.rdnn`, made by
+/// `train/train_beat_model.sh`, compiled into the library at build time so
+/// the command needs no data folder): the model is immutable once loaded, as
+/// MuJoCo's mjModel; what changes as audio arrives lives in the streaming
+/// objects.
+///
+/// \code
+///   auto net = beat::BeatNetwork::load_default();
+///   audio::MonoStream stream(path);
+///   beat::Beats b = beat::track_learned(stream, *net);
+/// \endcode
+#pragma once
+#include <cstddef>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "robodance/beat/beats.hpp"
+#include "robodance/beat/davies.hpp"
+#include "robodance/units.hpp"
+
+namespace robodance::audio {
+class MonoStream;
+}
+
+namespace robodance::beat {
+
+/// The network's input: log-compressed magnitudes of a log-spaced filterbank.
+/// The values are part of a trained model (its file stores them and the
+/// loader checks them), so change them only together with new weights.
+struct SpectrogramConfig {
+  int sample_rate = 44100;       ///< [Hz]
+  int frame = 2048;              ///< Hann window [samples]
+  int hop = 441;                 ///< 100 frames/s at 44.1 kHz
+  double min_freq_hz = 30.0;     ///< lowest band edge
+  double max_freq_hz = 17000.0;  ///< highest band edge (capped at Nyquist)
+  int bands_per_octave = 12;
+  double log_gain = 1000.0;      ///< log(1 + gain * band amplitude)
+  double frame_rate_hz() const { return double(sample_rate) / hop; }
+  /// Time of frame k's window centre: k / frame_rate + frame_offset_s().
+  Seconds frame_offset_s() const { return double(hop - frame / 2) / sample_rate; }
+  void validate() const;  ///< throws Error("spectrogram: <field> must be ..., got X")
+};
+
+/// Streaming log-filtered spectrogram: create once, push one hop, read one
+/// frame of bands(). Allocates nothing per push.
+class LogSpectrogram {
+ public:
+  explicit LogSpectrogram(const SpectrogramConfig& cfg = {});
+  ~LogSpectrogram();
+  LogSpectrogram(LogSpectrogram&&) noexcept;
+  LogSpectrogram& operator=(LogSpectrogram&&) noexcept;
+
+  int bands() const;
+  const SpectrogramConfig& config() const;
+  /// Feeds exactly cfg.hop samples; returns bands() values, valid until the next push.
+  std::span<const float> push(std::span<const float> hop);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Frames x bands, row-major (frame t's bands at data[t * bands]).
+struct FeatureMatrix {
+  int bands = 0;
+  std::vector<float> data;
+  std::size_t frames() const { return bands > 0 ? data.size() / std::size_t(bands) : 0; }
+  std::span<const float> frame(std::size_t t) const { return {data.data() + t * bands, std::size_t(bands)}; }
+};
+/// Whole-signal convenience: samples at cfg.sample_rate, one frame per full hop.
+FeatureMatrix log_spectrogram(std::span<const float> samples, const SpectrogramConfig& cfg = {});
+
+/// Per-frame network outputs in [0, 1].
+struct Activations {
+  double frame_rate_hz = 100.0;
+  Seconds frame_offset_s = 0.0;  ///< time of frame 0
+  std::vector<float> beat;
+  std::vector<float> downbeat;
+  std::size_t frames() const { return beat.size(); }
+};
+
+/// A trained network (immutable). The file format is documented in
+/// src/beat/learned/network_file.cpp; load() checks the magic, the format
+/// version, the header, every tensor's shape, the exact size and a checksum,
+/// and throws Error("PATH: problem") on the first fault.
+class BeatNetwork {
+ public:
+  static std::shared_ptr<const BeatNetwork> load(const std::string& path);
+  /// The shipped model: the file $ROBODANCE_BEAT_MODEL names, else the
+  /// weights compiled into the library from data/beat_tcn.rdnn. Loaded once.
+  static std::shared_ptr<const BeatNetwork> load_default();
+  /// The shipped causal model ($ROBODANCE_BEAT_MODEL_CAUSAL, else the
+  /// compiled-in data/beat_tcn_causal.rdnn), for live tracking.
+  static std::shared_ptr<const BeatNetwork> load_default_causal();
+
+  ~BeatNetwork();
+  const SpectrogramConfig& features() const;
+  int bands() const;
+  bool causal() const;            ///< output at frame t sees frames <= t only
+  int receptive_field() const;    ///< frames each side (non-causal) or back (causal)
+  std::size_t parameters() const;
+  const std::string& description() const;  ///< what trained it (from the file)
+
+  /// Offline inference over a whole feature matrix (frames x bands()).
+  Activations run(const FeatureMatrix& features) const;
+
+  struct Weights;  ///< defined in the library
+  const Weights& weights() const;
+
+ private:
+  BeatNetwork();
+  std::unique_ptr<Weights> w_;
+  friend struct NetworkLoader;
+};
+
+/// Causal streaming inference: create once per stream, push one feature
+/// frame, read the two activations. Needs a causal network. Allocates
+/// nothing per push (ring buffers sized from the receptive field).
+class BeatNetworkStream {
+ public:
+  explicit BeatNetworkStream(std::shared_ptr<const BeatNetwork> net);
+  ~BeatNetworkStream();
+  BeatNetworkStream(BeatNetworkStream&&) noexcept;
+  BeatNetworkStream& operator=(BeatNetworkStream&&) noexcept;
+  struct Output {
+    float beat, downbeat;
+  };
+  Output push(std::span<const float> frame);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The beat DBN (Krebs, Böck & Widmer, ISMIR 2015: a beat-pointer state
+/// space with one tempo per beat period in frames) and its priors.
+struct BeatDbnConfig {
+  Bpm min_bpm = 55.0;               ///< tempo state range
+  Bpm max_bpm = 215.0;
+  /// Log-spaced beat periods (fewer when they round alike); 0: every whole
+  /// number of frames in the range (82 at 100 frames/s), so a steady tempo
+  /// between two states does not have to alternate between them.
+  int tempo_states = 0;
+  double transition_lambda = 100.0; ///< tempo change at a beat: p ~ exp(-lambda |T'/T - 1|)
+  int observation_lambda = 16;      ///< the first 1/lambda of a beat period is "at a beat"
+  /// Log-Gaussian tempo prior added to every frame's score: the metrical
+  /// level the activations leave open (say 90 vs 180 BPM) goes to the tempo
+  /// nearer prior_bpm. prior_weight 0 turns it off.
+  Bpm prior_bpm = 120.0;
+  double prior_octaves = 1.0;       ///< the prior's standard deviation
+  double prior_weight = 0.002;      ///< per frame, in log-probability units
+  /// Only the span from the first to the last frame whose activation reaches
+  /// this is decoded, so no beat is placed in the silence before or after
+  /// the music (madmom's threshold).
+  float threshold = 0.05f;
+  bool correct = true;              ///< a beat goes to the activation peak of its beat region (madmom's "correct")
+  double frame_rate_hz = 100.0;
+  void validate() const;  ///< throws Error("beat dbn: <field> must be ..., got X")
+};
+
+/// Offline Viterbi decoding of beat activations: beat frames (fractional,
+/// peak-interpolated), ascending.
+std::vector<double> decode_beats_dbn(std::span<const float> beat_activation, const BeatDbnConfig& cfg = {});
+
+/// Meter and downbeats from the downbeat activation at the beats: a small HMM
+/// over (meter, beat-in-bar) along the beats. Returns the meter (3 or 4) and
+/// the indices of the beats that start a bar.
+struct BarEstimate {
+  int meter = 4;
+  std::vector<std::size_t> downbeat_index;
+};
+BarEstimate decode_bars(std::span<const float> downbeat_activation, std::span<const double> beat_frames);
+
+/// Everything the learned tracker uses.
+struct LearnedConfig {
+  BeatDbnConfig dbn;
+  double silence_activation = 0.05;  ///< below this everywhere: no beats (silence, not music)
+};
+
+/// From activations to Beats (times, BPM, tempo curve, meter, downbeats).
+Beats beats_from_activations(const Activations& act, Seconds duration_s, const LearnedConfig& cfg = {});
+/// The entry point: stream -> spectrogram -> network -> DBN. The stream's
+/// sample rate must equal the network's.
+Beats track_learned(audio::MonoStream& stream, const BeatNetwork& net, const LearnedConfig& cfg = {});
+/// Whole clip at net.features().sample_rate (tests).
+Beats track_learned(std::span<const float> samples, const BeatNetwork& net, const LearnedConfig& cfg = {});
+
+/// The beat DBN filtered forward, one activation at a time (the online
+/// half of madmom's DBN): after each push, the most likely tempo and the
+/// frames until the next beat. Allocates nothing per push.
+class BeatDbnFilter {
+ public:
+  explicit BeatDbnFilter(const BeatDbnConfig& cfg = {});
+  ~BeatDbnFilter();
+  BeatDbnFilter(BeatDbnFilter&&) noexcept;
+  BeatDbnFilter& operator=(BeatDbnFilter&&) noexcept;
+  void push(float beat_activation);
+  std::int64_t frames() const;     ///< pushed so far
+  double beat_period() const;      ///< of the most likely state [frames]
+  Bpm bpm() const;
+  /// Posterior mass of the tempi within 4 % of the most likely one.
+  double confidence() const;
+  /// Frames from the newest frame to the next beat the most likely state
+  /// runs into (1..period).
+  int frames_to_next_beat() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The causal learned tracker's parameters.
+struct LearnedTrackerConfig {
+  BeatDbnConfig dbn;
+  /// A beat is announced once, when the filtered state says it is due within
+  /// this much of the audio heard so far, so a listener can act on it before
+  /// it sounds. It is never revised.
+  Seconds announce_ahead_s = 0.15;
+  /// No announcement until the filter has heard this much (the first beats
+  /// of a stream are guesses) and while the tempo posterior is this unsure:
+  /// the mass of the most likely tempo's neighbourhood below min_confidence.
+  Seconds warmup_s = 2.0;
+  double min_confidence = 0.2;
+  double min_beat_gap = 0.6;  ///< an announced beat closer than this x period to the last is a duplicate
+  void validate() const;       ///< throws Error("learned tracker: <field> ...")
+};
+
+/// The learned method live: spectrogram -> causal network -> the beat DBN
+/// filtered forward (madmom's online mode), one hop at a time. The beats it
+/// returns are predictions of beats just ahead (announce_ahead_s). Shaped as
+/// DaviesTracker: create once, push hops, read what each push announced.
+class LearnedTracker {
+ public:
+  /// Throws Error when `net` looks ahead (it must be causal).
+  explicit LearnedTracker(std::shared_ptr<const BeatNetwork> net, LearnedTrackerConfig cfg = {});
+  ~LearnedTracker();
+  LearnedTracker(LearnedTracker&&) noexcept;
+  LearnedTracker& operator=(LearnedTracker&&) noexcept;
+
+  int hop() const;          ///< samples per push
+  int sample_rate() const;  ///< of the audio pushed
+  /// Feeds exactly hop() samples; returns the beats announced by this push
+  /// (usually none), valid until the next push. Allocates nothing.
+  std::span<const TrackedBeat> push_audio(std::span<const float> hop);
+  /// End of stream: announces nothing further (a prediction past the end is
+  /// not a beat). Returns an empty span; for symmetry with DaviesTracker.
+  std::span<const TrackedBeat> finish();
+
+  Bpm bpm() const;            ///< the filtered tempo (0 before any music)
+  double confidence() const;  ///< of that tempo, 0..1
+  std::int64_t frames() const;
+  /// The latest activations (for plots and tests).
+  float last_beat_activation() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The causal tracker over a whole stream: the beats as it announced them.
+Beats track_learned_causal(audio::MonoStream& stream, std::shared_ptr<const BeatNetwork> net,
+                           const LearnedTrackerConfig& cfg = {});
+Beats track_learned_causal(std::span<const float> samples, std::shared_ptr<const BeatNetwork> net,
+                           const LearnedTrackerConfig& cfg = {});
+
+}  // namespace robodance::beat

@@ -1,0 +1,201 @@
+// Reading a beat network file. The format (little-endian):
+//
+//   8 bytes   magic "RDBEATNN"
+//   uint32    format version (1)
+//   uint32    n, the header's length
+//   n bytes   header, JSON: {"arch": "tcn", "causal", "bands", "channels",
+//             "kernel", "input_kernel", "dilations": [...], "outputs":
+//             ["beat", "downbeat"], "features": {SpectrogramConfig's fields},
+//             "tensors": [[name, [shape...]], ...], "description"}
+//   float32   every tensor in the header's order, row-major (PyTorch's)
+//   uint64    FNV-1a 64 of every byte before it
+//
+// train/export_weights.py writes it. Every check names the file and the fault.
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+
+#include "network_weights.hpp"
+#include "robodance/error.hpp"
+
+namespace robodance::beat {
+namespace {
+
+constexpr char kMagic[8] = {'R', 'D', 'B', 'E', 'A', 'T', 'N', 'N'};
+constexpr std::uint32_t kVersion = 1;
+
+std::uint64_t fnv1a(const unsigned char* p, std::size_t n) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
+
+template <class T>
+T read_le(const unsigned char* p) {
+  T v;
+  std::memcpy(&v, p, sizeof v);  // the machines robodance runs on are little-endian
+  return v;
+}
+
+struct Reader {
+  const std::string& name;
+  const unsigned char* data;
+  std::size_t size;
+  [[noreturn]] void fail(const std::string& problem) const { throw Error(name, problem); }
+};
+
+}  // namespace
+
+struct NetworkLoader {
+  static std::shared_ptr<const BeatNetwork> from_bytes(const std::string& name, const unsigned char* data,
+                                                       std::size_t size) {
+    Reader r{name, data, size};
+    if (size < 8 || std::memcmp(data, kMagic, 8) != 0) r.fail("not a robodance beat network (bad magic)");
+    if (size < 16 + 8) r.fail("beat network file truncated (" + std::to_string(size) + " bytes)");
+    const auto version = read_le<std::uint32_t>(data + 8);
+    if (version != kVersion)
+      r.fail("beat network format version " + std::to_string(version) + ", this robodance reads version " +
+             std::to_string(kVersion));
+    const auto stored = read_le<std::uint64_t>(data + size - 8);
+    if (fnv1a(data, size - 8) != stored) r.fail("beat network checksum mismatch (corrupt or truncated file)");
+    const auto header_len = read_le<std::uint32_t>(data + 12);
+    if (std::size_t(header_len) > size - 24) r.fail("beat network header length past the end of the file");
+    nlohmann::json h;
+    try {
+      h = nlohmann::json::parse(data + 16, data + 16 + header_len);
+    } catch (const std::exception& e) {
+      r.fail(std::string("beat network header is not JSON: ") + e.what());
+    }
+    auto net = std::shared_ptr<BeatNetwork>(new BeatNetwork());
+    BeatNetwork::Weights& w = *net->w_;
+    try {
+      if (h.at("arch").get<std::string>() != "tcn") r.fail("unknown network architecture '" + h.at("arch").get<std::string>() + "'");
+      w.causal = h.at("causal").get<bool>();
+      w.bands = h.at("bands").get<int>();
+      w.channels = h.at("channels").get<int>();
+      w.kernel = h.at("kernel").get<int>();
+      w.input_kernel = h.at("input_kernel").get<int>();
+      w.dilations = h.at("dilations").get<std::vector<int>>();
+      w.description = h.value("description", "");
+      const auto& f = h.at("features");
+      w.features.sample_rate = f.at("sample_rate").get<int>();
+      w.features.frame = f.at("frame").get<int>();
+      w.features.hop = f.at("hop").get<int>();
+      w.features.min_freq_hz = f.at("min_freq_hz").get<double>();
+      w.features.max_freq_hz = f.at("max_freq_hz").get<double>();
+      w.features.bands_per_octave = f.at("bands_per_octave").get<int>();
+      w.features.log_gain = f.at("log_gain").get<double>();
+      if (h.at("outputs") != nlohmann::json({"beat", "downbeat"})) r.fail("network outputs must be [beat, downbeat]");
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      r.fail(std::string("beat network header: ") + e.what());
+    }
+    try {
+      w.features.validate();
+    } catch (const Error& e) {
+      r.fail(e.what());
+    }
+    if (LogSpectrogram(w.features).bands() != w.bands)
+      r.fail("network expects " + std::to_string(w.bands) + " bands, its feature settings give " +
+             std::to_string(LogSpectrogram(w.features).bands()));
+    auto in_range = [&](int v, int lo, int hi, const char* what) {
+      if (v < lo || v > hi) r.fail(std::string("beat network ") + what + " must be in " + std::to_string(lo) + ".." +
+                                   std::to_string(hi) + ", got " + std::to_string(v));
+    };
+    in_range(w.channels, 1, 512, "channels");
+    in_range(w.kernel, 1, 15, "kernel");
+    in_range(w.input_kernel, 1, 15, "input_kernel");
+    in_range(int(w.dilations.size()), 0, 32, "layer count");
+    for (int d : w.dilations) in_range(d, 1, 4096, "dilation");
+    if (!w.causal && (w.kernel % 2 == 0 || w.input_kernel % 2 == 0))
+      r.fail("a non-causal network needs odd kernels");
+
+    // The tensors the architecture needs, in order, with their shapes.
+    const int C = w.channels, B = w.bands, K = w.kernel;
+    std::vector<std::pair<std::string, std::vector<int>>> expect = {
+        {"input_mean", {B}}, {"input_std", {B}}, {"conv0.weight", {C, B, w.input_kernel}}, {"conv0.bias", {C}}};
+    for (std::size_t l = 0; l < w.dilations.size(); ++l) {
+      const std::string p = "blocks." + std::to_string(l) + ".";
+      expect.push_back({p + "dil.weight", {C, C, K}});
+      expect.push_back({p + "dil.bias", {C}});
+      expect.push_back({p + "mix.weight", {C, C, 1}});
+      expect.push_back({p + "mix.bias", {C}});
+    }
+    expect.push_back({"head.weight", {2, C, 1}});
+    expect.push_back({"head.bias", {2}});
+    nlohmann::json tensors;
+    try {
+      tensors = h.at("tensors");
+      if (tensors.size() != expect.size())
+        r.fail("beat network has " + std::to_string(tensors.size()) + " tensors, its architecture needs " +
+               std::to_string(expect.size()));
+      for (std::size_t i = 0; i < expect.size(); ++i) {
+        const auto got_name = tensors[i].at(0).get<std::string>();
+        const auto got_shape = tensors[i].at(1).get<std::vector<int>>();
+        if (got_name != expect[i].first) r.fail("beat network tensor " + std::to_string(i) + " is '" + got_name +
+                                                "', expected '" + expect[i].first + "'");
+        if (got_shape != expect[i].second) r.fail("beat network tensor '" + got_name + "' has the wrong shape");
+      }
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      r.fail(std::string("beat network tensor list: ") + e.what());
+    }
+    std::size_t floats = 0;
+    for (const auto& [n, shape] : expect) {
+      std::size_t c = 1;
+      for (int s : shape) c *= std::size_t(s);
+      floats += c;
+    }
+    const std::size_t body = size - 24 - header_len;
+    if (body != floats * 4)
+      r.fail("beat network holds " + std::to_string(body) + " bytes of weights, its shapes need " +
+             std::to_string(floats * 4));
+    const unsigned char* p = data + 16 + header_len;
+    auto take = [&](std::size_t n) {
+      std::vector<float> v(n);
+      std::memcpy(v.data(), p, n * 4);
+      p += n * 4;
+      for (float x : v)
+        if (!std::isfinite(x)) r.fail("beat network weights contain NaN or infinity");
+      return v;
+    };
+    // One statement each: the file's order is the order of reading.
+    const auto mean = take(std::size_t(B));
+    const auto stdev = take(std::size_t(B));
+    const auto c0w = take(std::size_t(C * B * w.input_kernel));
+    const auto c0b = take(std::size_t(C));
+    for (float s : stdev)
+      if (!(s > 0.0f)) r.fail("beat network input_std must be positive");
+    w.assign(mean, stdev, c0w, c0b);
+    for (std::size_t l = 0; l < w.dilations.size(); ++l) {
+      auto dw = take(std::size_t(C * C * K));
+      auto db = take(std::size_t(C));
+      auto mw = take(std::size_t(C * C));
+      auto mb = take(std::size_t(C));
+      w.add_block(w.dilations[l], dw, db, mw, mb);
+    }
+    auto hw = take(std::size_t(2 * C));
+    auto hb = take(2);
+    w.set_head(hw, hb);
+    return net;
+  }
+};
+
+std::shared_ptr<const BeatNetwork> BeatNetwork::load(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw Error(path, "cannot open the beat network file");
+  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  if (f.bad()) throw Error(path, "cannot read the beat network file");
+  return NetworkLoader::from_bytes(path, bytes.data(), bytes.size());
+}
+
+std::shared_ptr<const BeatNetwork> load_network_bytes(const std::string& name, std::span<const unsigned char> bytes) {
+  return NetworkLoader::from_bytes(name, bytes.data(), bytes.size());
+}
+
+}  // namespace robodance::beat

@@ -1,0 +1,88 @@
+// The learned tracker's input: per hop, one STFT frame becomes the log
+// magnitudes of a log-spaced filterbank (madmom's LogFilteredSpectrogram in
+// spirit). Sized in the constructor; push() allocates nothing.
+#include <cmath>
+#include <sstream>
+
+#include "../log_filterbank.hpp"
+#include "robodance/beat/learned.hpp"
+#include "robodance/beat/stft.hpp"
+#include "robodance/error.hpp"
+
+namespace robodance::beat {
+namespace {
+template <class T>
+void require(bool ok, const char* field, const char* rule, T got) {
+  if (ok) return;
+  std::ostringstream s;
+  s << field << " must be " << rule << ", got " << got;
+  throw Error("spectrogram", s.str());
+}
+}  // namespace
+
+void SpectrogramConfig::validate() const {
+  require(sample_rate >= 8000 && sample_rate <= 192000, "sample_rate", "in 8000..192000 Hz", sample_rate);
+  require(frame >= 64 && frame % 2 == 0, "frame", "even and >= 64", frame);
+  require(hop >= 1 && hop <= frame, "hop", "in 1..frame", hop);
+  require(std::isfinite(min_freq_hz) && min_freq_hz > 0.0, "min_freq_hz", "positive", min_freq_hz);
+  require(std::isfinite(max_freq_hz) && max_freq_hz > min_freq_hz, "max_freq_hz", "above min_freq_hz", max_freq_hz);
+  require(bands_per_octave >= 1 && bands_per_octave <= 48, "bands_per_octave", "in 1..48", bands_per_octave);
+  require(std::isfinite(log_gain) && log_gain > 0.0, "log_gain", "positive", log_gain);
+}
+
+struct LogSpectrogram::Impl {
+  SpectrogramConfig cfg;
+  Stft stft;
+  detail::LogFilterbank bank;
+  float mag_scale;  // |X| * mag_scale = amplitude of a sine at that bin (Hann)
+  std::vector<float> magnitude, sum, out;
+
+  explicit Impl(const SpectrogramConfig& c)
+      : cfg((c.validate(), c)),
+        stft(StftConfig{c.sample_rate, c.frame, c.hop}),
+        bank(c.sample_rate, c.frame, c.min_freq_hz, c.max_freq_hz, c.bands_per_octave),
+        mag_scale(4.0f / float(c.frame)),
+        magnitude(std::size_t(c.frame / 2 + 1)),
+        sum(std::size_t(bank.bands)),
+        out(std::size_t(bank.bands)) {}
+
+  std::span<const float> push(std::span<const float> hop) {
+    const auto X = stft.push(hop);
+    const float* xs = reinterpret_cast<const float*>(X.data());
+    for (std::size_t k = 0; k < X.size(); ++k) {
+      const float re = xs[2 * k] * mag_scale, im = xs[2 * k + 1] * mag_scale;
+      magnitude[k] = std::sqrt(re * re + im * im);
+    }
+    bank.apply(magnitude.data(), float(cfg.log_gain), sum.data(), out.data());
+    return out;
+  }
+};
+
+LogSpectrogram::LogSpectrogram(const SpectrogramConfig& cfg) : impl_(std::make_unique<Impl>(cfg)) {}
+LogSpectrogram::~LogSpectrogram() = default;
+LogSpectrogram::LogSpectrogram(LogSpectrogram&&) noexcept = default;
+LogSpectrogram& LogSpectrogram::operator=(LogSpectrogram&&) noexcept = default;
+int LogSpectrogram::bands() const { return impl_->bank.bands; }
+const SpectrogramConfig& LogSpectrogram::config() const { return impl_->cfg; }
+
+std::span<const float> LogSpectrogram::push(std::span<const float> hop) {
+  if (int(hop.size()) != impl_->cfg.hop)
+    throw Error("spectrogram", "push needs exactly " + std::to_string(impl_->cfg.hop) + " samples, got " +
+                                   std::to_string(hop.size()));
+  return impl_->push(hop);
+}
+
+FeatureMatrix log_spectrogram(std::span<const float> samples, const SpectrogramConfig& cfg) {
+  LogSpectrogram spec(cfg);
+  FeatureMatrix m;
+  m.bands = spec.bands();
+  const std::size_t hop = std::size_t(cfg.hop), n = samples.size() / hop;
+  m.data.reserve(n * std::size_t(m.bands));
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto f = spec.push(samples.subspan(i * hop, hop));
+    m.data.insert(m.data.end(), f.begin(), f.end());
+  }
+  return m;
+}
+
+}  // namespace robodance::beat

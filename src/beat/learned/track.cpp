@@ -1,0 +1,150 @@
+// track_learned: audio -> spectrogram -> network -> DBN -> beats, bars.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "robodance/audio/decoder.hpp"
+#include "robodance/beat/learned.hpp"
+#include "robodance/error.hpp"
+
+namespace robodance::beat {
+namespace {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const std::size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + long(mid), v.end());
+  const double hi = v[mid];
+  if (v.size() % 2) return hi;
+  return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + long(mid)));
+}
+
+// The downbeat activation's peak near a beat (the two are trained apart and
+// may peak a frame apart).
+float peak_near(std::span<const float> a, double frame) {
+  const long c = std::lround(frame), n = long(a.size());
+  float best = 0.0f;
+  for (long i = std::max(0L, c - 2); i <= std::min(n - 1, c + 2); ++i) best = std::max(best, a[std::size_t(i)]);
+  return best;
+}
+
+}  // namespace
+
+BarEstimate decode_bars(std::span<const float> down, std::span<const double> beats) {
+  // States: (meter 3 or 4, beat in bar q); q advances by one each beat, the
+  // meter or the bar phase changes rarely.
+  constexpr std::array<int, 2> meters = {3, 4};
+  constexpr int S = 7;  // 3 + 4
+  constexpr double log_stay = -1e-4, log_switch = -12.0;
+  BarEstimate out;
+  const std::size_t B = beats.size();
+  if (B < 2 * 4) return out;
+  auto meter_of = [](int s) { return s < 3 ? 3 : 4; };
+  auto pos_of = [](int s) { return s < 3 ? s : s - 3; };
+  auto state = [](int meter, int q) { return meter == 3 ? q : 3 + q; };
+  std::vector<std::array<double, S>> score(B);
+  std::vector<std::array<std::int8_t, S>> back(B);
+  auto emit = [&](std::size_t b, int s) {
+    const double d = std::clamp(double(peak_near(down, beats[b])), 1e-4, 1.0 - 1e-4);
+    return pos_of(s) == 0 ? std::log(d) : std::log(1.0 - d);
+  };
+  for (int s = 0; s < S; ++s) score[0][std::size_t(s)] = emit(0, s);
+  for (std::size_t b = 1; b < B; ++b) {
+    for (int s = 0; s < S; ++s) {
+      double best = -std::numeric_limits<double>::infinity();
+      int arg = 0;
+      for (int r = 0; r < S; ++r) {
+        const int expect = state(meter_of(r), (pos_of(r) + 1) % meter_of(r));
+        const double v = score[b - 1][std::size_t(r)] + (expect == s ? log_stay : log_switch);
+        if (v > best) best = v, arg = r;
+      }
+      score[b][std::size_t(s)] = best + emit(b, s);
+      back[b][std::size_t(s)] = std::int8_t(arg);
+    }
+  }
+  int s = int(std::max_element(score[B - 1].begin(), score[B - 1].end()) - score[B - 1].begin());
+  std::vector<int> path(B);
+  for (std::size_t b = B; b-- > 0;) {
+    path[b] = s;
+    if (b > 0) s = back[b][std::size_t(s)];
+  }
+  int count[2] = {0, 0};
+  for (std::size_t b = 0; b < B; ++b) {
+    ++count[meter_of(path[b]) == 3 ? 0 : 1];
+    if (pos_of(path[b]) == 0) out.downbeat_index.push_back(b);
+  }
+  out.meter = count[0] > count[1] ? meters[0] : meters[1];
+  return out;
+}
+
+Beats beats_from_activations(const Activations& act, Seconds duration_s, const LearnedConfig& cfg) {
+  Beats out;
+  out.duration_s = duration_s;
+  const float peak = act.beat.empty() ? 0.0f : *std::max_element(act.beat.begin(), act.beat.end());
+  if (peak < cfg.silence_activation) {
+    out.silent = true;
+    return out;
+  }
+  BeatDbnConfig dcfg = cfg.dbn;
+  dcfg.frame_rate_hz = act.frame_rate_hz;
+  const std::vector<double> frames = decode_beats_dbn(act.beat, dcfg);
+  std::vector<double> kept;
+  for (double f : frames) {
+    const double t = f / act.frame_rate_hz + act.frame_offset_s;
+    if (t >= 0.0 && t <= duration_s) out.times_s.push_back(t), kept.push_back(f);
+  }
+  if (out.times_s.size() < 2) return out;
+  std::vector<double> ibi;
+  for (std::size_t k = 1; k < out.times_s.size(); ++k) ibi.push_back(out.times_s[k] - out.times_s[k - 1]);
+  out.bpm = 60.0 / median(ibi);
+  // Local tempo at each beat: median of the (up to) five surrounding intervals.
+  for (std::size_t k = 0; k < out.times_s.size(); ++k) {
+    const std::size_t lo = k >= 3 ? k - 3 : 0, hi = std::min(ibi.size(), k + 2);
+    out.tempo_curve.push_back({out.times_s[k], 60.0 / median({ibi.begin() + long(lo), ibi.begin() + long(hi)})});
+  }
+  const BarEstimate bars = decode_bars(act.downbeat, kept);
+  out.meter = bars.meter;
+  for (std::size_t i : bars.downbeat_index) out.downbeats_s.push_back(out.times_s[i]);
+  return out;
+}
+
+Beats track_learned(audio::MonoStream& stream, const BeatNetwork& net, const LearnedConfig& cfg) {
+  const SpectrogramConfig& sc = net.features();
+  if (stream.sample_rate() != sc.sample_rate)
+    throw Error("learned tracker", "stream at " + std::to_string(stream.sample_rate()) + " Hz, the network needs " +
+                                       std::to_string(sc.sample_rate));
+  LogSpectrogram spec(sc);
+  FeatureMatrix m;
+  m.bands = spec.bands();
+  std::vector<float> pending;
+  std::size_t samples = 0;
+  const std::size_t hop = std::size_t(sc.hop);
+  for (auto block = stream.next(); !block.empty(); block = stream.next()) {
+    samples += block.size();
+    std::size_t used = 0;
+    if (!pending.empty()) {
+      const std::size_t n = std::min(hop - pending.size(), block.size());
+      pending.insert(pending.end(), block.begin(), block.begin() + long(n));
+      used = n;
+      if (pending.size() == hop) {
+        const auto f = spec.push(pending);
+        m.data.insert(m.data.end(), f.begin(), f.end());
+        pending.clear();
+      }
+    }
+    for (; used + hop <= block.size(); used += hop) {
+      const auto f = spec.push(block.subspan(used, hop));
+      m.data.insert(m.data.end(), f.begin(), f.end());
+    }
+    pending.insert(pending.end(), block.begin() + long(used), block.end());
+  }
+  return beats_from_activations(net.run(m), double(samples) / sc.sample_rate, cfg);
+}
+
+Beats track_learned(std::span<const float> samples, const BeatNetwork& net, const LearnedConfig& cfg) {
+  return beats_from_activations(net.run(log_spectrogram(samples, net.features())),
+                                double(samples.size()) / net.features().sample_rate, cfg);
+}
+
+}  // namespace robodance::beat

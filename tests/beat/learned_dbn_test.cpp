@@ -1,0 +1,192 @@
+// Tests for the learned tracker's decoders (src/beat/learned/dbn.cpp, track.cpp)
+// on hand-made activations whose beats are known.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "robodance/beat/learned.hpp"
+#include "robodance/error.hpp"
+#include "support/test_support.hpp"
+
+namespace robodance::beat {
+namespace {
+
+// An activation with a peak (1, neighbours 0.5) at each beat frame and a
+// small floor elsewhere.
+std::vector<float> activation(const std::vector<double>& beat_frames, std::size_t frames, float floor = 0.02f,
+                              float peak = 0.9f) {
+  std::vector<float> a(frames, floor);
+  for (double f : beat_frames) {
+    const long k = std::lround(f);
+    for (long d = -1; d <= 1; ++d)
+      if (k + d >= 0 && k + d < long(frames)) a[std::size_t(k + d)] = std::max(a[std::size_t(k + d)], d ? peak / 2 : peak);
+  }
+  return a;
+}
+
+std::vector<double> grid(double first, double period, std::size_t frames) {
+  std::vector<double> g;
+  for (double f = first; f < double(frames); f += period) g.push_back(f);
+  return g;
+}
+
+double f_measure_frames(const std::vector<double>& ref, const std::vector<double>& est) {
+  std::vector<double> r, e;
+  for (double v : ref) r.push_back(v / 100.0);
+  for (double v : est) e.push_back(v / 100.0);
+  return test::beat_f_measure(r, e);
+}
+
+TEST(BeatDbn, FindsEveryBeatOfASteadyActivation) {
+  for (double bpm : {60.0, 90.0, 120.0, 174.0, 200.0}) {
+    const std::size_t T = 3000;
+    const auto ref = grid(37.0, 6000.0 / bpm, T);
+    const auto beats = decode_beats_dbn(activation(ref, T));
+    EXPECT_GE(f_measure_frames(ref, beats), 0.99) << bpm << " BPM";
+    ASSERT_GE(beats.size(), 2u);
+    for (std::size_t k = 0; k < std::min(beats.size(), ref.size()); ++k)
+      EXPECT_NEAR(beats[k], ref[k], 1.0) << bpm << " BPM, beat " << k;
+  }
+}
+
+TEST(BeatDbn, FollowsATempoChange) {
+  // 100 BPM for 15 s, then 130 BPM.
+  std::vector<double> ref;
+  double f = 50.0;
+  for (; f < 1500.0; f += 60.0) ref.push_back(f);
+  for (; f < 3000.0; f += 6000.0 / 130.0) ref.push_back(f);
+  const auto beats = decode_beats_dbn(activation(ref, 3000));
+  EXPECT_GE(f_measure_frames(ref, beats), 0.97);
+}
+
+TEST(BeatDbn, IgnoresWeakOffbeatsAndMissingBeats) {
+  const std::size_t T = 3000;
+  const auto ref = grid(20.0, 50.0, T);  // 120 BPM
+  std::vector<double> with_gaps;
+  for (std::size_t k = 0; k < ref.size(); ++k)
+    if (k % 7 != 3) with_gaps.push_back(ref[k]);  // every 7th beat silent
+  auto a = activation(with_gaps, T);
+  for (double r : ref) a[std::size_t(r + 25.0) % T] = 0.3f;  // weaker off-beats
+  EXPECT_GE(f_measure_frames(ref, decode_beats_dbn(a)), 0.97);
+}
+
+TEST(BeatDbn, TheTempoPriorChoosesBetweenTwoPlausibleLevels) {
+  // Strong peaks every 0.7 s (86 BPM) and weak ones half-way: both 86 and
+  // 171 BPM explain them, and the prior decides.
+  const std::size_t T = 3000;
+  const auto strong = grid(10.0, 70.0, T), weak = grid(45.0, 70.0, T);
+  auto a = activation(strong, T, 0.02f, 0.8f);
+  const auto w = activation(weak, T, 0.0f, 0.25f);
+  for (std::size_t t = 0; t < T; ++t) a[t] = std::max(a[t], w[t]);
+  BeatDbnConfig fast, slow;
+  fast.prior_bpm = 170.0;
+  slow.prior_bpm = 85.0;
+  fast.prior_weight = slow.prior_weight = 0.3;
+  const auto bf = decode_beats_dbn(a, fast), bs = decode_beats_dbn(a, slow);
+  ASSERT_GE(bf.size(), 10u);
+  ASSERT_GE(bs.size(), 10u);
+  EXPECT_NEAR((bf.back() - bf.front()) / double(bf.size() - 1), 35.0, 1.0);
+  EXPECT_NEAR((bs.back() - bs.front()) / double(bs.size() - 1), 70.0, 2.0);
+}
+
+TEST(BeatDbn, BadConfigIsNamed) {
+  BeatDbnConfig c;
+  c.max_bpm = 40.0;
+  try {
+    decode_beats_dbn(std::vector<float>(10, 0.1f), c);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("beat dbn: max_bpm must be above min_bpm"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(decode_beats_dbn({}).empty());
+}
+
+TEST(BeatDbnFilter, PredictsTheNextBeatOfASteadyActivation) {
+  for (double bpm : {75.0, 120.0, 180.0}) {
+    const std::size_t T = 1500;
+    const double period = 6000.0 / bpm;
+    const auto ref = grid(13.0, period, T);
+    const auto a = activation(ref, T);
+    BeatDbnFilter f;
+    int checked = 0;
+    for (std::size_t t = 0; t < T; ++t) {
+      f.push(a[t]);
+      if (t < 500) continue;  // 5 s to lock
+      EXPECT_NEAR(f.bpm(), bpm, 0.04 * bpm) << t;
+      const double next = double(t) + f.frames_to_next_beat();
+      // The reference beat after t (the filter's beat is the peak's frame).
+      const auto it = std::upper_bound(ref.begin(), ref.end(), double(t));
+      if (it == ref.end()) break;
+      const double expect = std::round(*it);
+      // Near a peak, which of its frames is "the beat" is ambiguous by one.
+      if (expect - double(t) < 3.0 || (it != ref.begin() && double(t) - *(it - 1) < 3.0)) continue;
+      EXPECT_NEAR(next, expect, 2.0) << bpm << " BPM at frame " << t;
+      ++checked;
+    }
+    EXPECT_GT(checked, 500) << bpm;
+    EXPECT_GT(f.confidence(), 0.5);
+  }
+}
+
+TEST(BeatDbnFilter, FollowsATempoStepWithinAFewSeconds) {
+  std::vector<double> ref;
+  double fr = 20.0;
+  for (; fr < 1000.0; fr += 60.0) ref.push_back(fr);         // 100 BPM
+  for (; fr < 2500.0; fr += 6000.0 / 130.0) ref.push_back(fr);  // 130 BPM
+  const auto a = activation(ref, 2500);
+  BeatDbnFilter f;
+  for (std::size_t t = 0; t < 2500; ++t) {
+    f.push(a[t]);
+    if (t == 990) {
+      EXPECT_NEAR(f.bpm(), 100.0, 4.0);
+    }
+    if (t > 1400) {
+      EXPECT_NEAR(f.bpm(), 130.0, 5.0) << t;
+    }
+  }
+}
+
+TEST(Bars, MeterAndDownbeatsFromTheDownbeatActivation) {
+  for (int meter : {3, 4}) {
+    const std::size_t T = 3000;
+    const auto beats = grid(12.0, 50.0, T);
+    std::vector<double> downs;
+    for (std::size_t k = 1; k < beats.size(); k += std::size_t(meter)) downs.push_back(beats[k]);
+    const auto down = activation(downs, T, 0.02f, 0.7f);
+    const BarEstimate b = decode_bars(down, beats);
+    EXPECT_EQ(b.meter, meter);
+    ASSERT_FALSE(b.downbeat_index.empty());
+    for (std::size_t i : b.downbeat_index) EXPECT_EQ(i % std::size_t(meter), 1u) << "meter " << meter;
+  }
+}
+
+TEST(Learned, ActivationsBecomeBeatsBpmAndBars) {
+  Activations a;
+  a.frame_rate_hz = 100.0;
+  a.frame_offset_s = -0.0132;
+  const std::size_t T = 2000;
+  const auto ref = grid(30.0, 50.0, T);
+  a.beat = activation(ref, T);
+  std::vector<double> downs;
+  for (std::size_t k = 0; k < ref.size(); k += 4) downs.push_back(ref[k]);
+  a.downbeat = activation(downs, T, 0.02f, 0.7f);
+  const Beats b = beats_from_activations(a, 20.0);
+  EXPECT_NEAR(b.bpm, 120.0, 0.5);
+  EXPECT_EQ(b.meter, 4);
+  ASSERT_FALSE(b.times_s.empty());
+  EXPECT_NEAR(b.times_s.front(), 0.30 - 0.0132, 0.011);
+  ASSERT_GE(b.downbeats_s.size(), 4u);
+  EXPECT_NEAR(b.downbeats_s[1] - b.downbeats_s[0], 2.0, 0.02);
+  EXPECT_FALSE(b.silent);
+
+  Activations quiet = a;
+  std::fill(quiet.beat.begin(), quiet.beat.end(), 0.01f);
+  const Beats q = beats_from_activations(quiet, 20.0);
+  EXPECT_TRUE(q.silent);
+  EXPECT_TRUE(q.times_s.empty());
+}
+
+}  // namespace
+}  // namespace robodance::beat

@@ -1,0 +1,277 @@
+// Tests for the beat network's file loader and inference
+// (src/beat/learned/network_file.cpp, network.cpp, spectrogram.cpp): files
+// written here by the documented format, a plain-loop reference forward pass,
+// corrupt files that must fail with a clear message, streaming == offline.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <array>
+#include <cstring>
+#include <fstream>
+#include <numbers>
+#include <random>
+#include <sstream>
+
+#include "robodance/beat/learned.hpp"
+#include "robodance/error.hpp"
+#include "support/test_support.hpp"
+
+namespace robodance::beat {
+namespace {
+
+// A network of the documented architecture with random weights, kept as
+// plain arrays so the test can run its own forward pass.
+struct TinyNet {
+  int bands = 0, channels = 3, kernel = 3, input_kernel = 3;
+  bool causal = false;
+  std::vector<int> dilations = {1, 2, 4};
+  std::vector<std::pair<std::string, std::vector<int>>> shapes;
+  std::vector<std::vector<float>> tensors;  // in file order
+
+  TinyNet(bool is_causal, unsigned seed) : causal(is_causal) {
+    bands = LogSpectrogram().bands();
+    std::mt19937 rng(seed);
+    std::normal_distribution<float> n(0.0f, 0.4f);
+    auto add = [&](const std::string& name, std::vector<int> shape, bool positive = false) {
+      std::size_t count = 1;
+      for (int s : shape) count *= std::size_t(s);
+      std::vector<float> v(count);
+      for (float& x : v) x = positive ? 0.5f + std::abs(n(rng)) : n(rng);
+      shapes.push_back({name, shape});
+      tensors.push_back(v);
+    };
+    add("input_mean", {bands});
+    add("input_std", {bands}, true);
+    add("conv0.weight", {channels, bands, input_kernel});
+    add("conv0.bias", {channels});
+    for (std::size_t l = 0; l < dilations.size(); ++l) {
+      const std::string p = "blocks." + std::to_string(l) + ".";
+      add(p + "dil.weight", {channels, channels, kernel});
+      add(p + "dil.bias", {channels});
+      add(p + "mix.weight", {channels, channels, 1});
+      add(p + "mix.bias", {channels});
+    }
+    add("head.weight", {2, channels, 1});
+    add("head.bias", {2});
+  }
+
+  std::string header(const std::string& arch = "tcn") const {
+    std::ostringstream h;
+    h << R"({"arch":")" << arch << R"(","causal":)" << (causal ? "true" : "false") << R"(,"bands":)" << bands
+      << R"(,"channels":)" << channels << R"(,"kernel":)" << kernel << R"(,"input_kernel":)" << input_kernel
+      << R"(,"dilations":[)";
+    for (std::size_t i = 0; i < dilations.size(); ++i) h << (i ? "," : "") << dilations[i];
+    h << R"(],"outputs":["beat","downbeat"],"features":{"sample_rate":44100,"frame":2048,"hop":441,)"
+      << R"("min_freq_hz":30.0,"max_freq_hz":17000.0,"bands_per_octave":12,"log_gain":1000.0},"tensors":[)";
+    for (std::size_t i = 0; i < shapes.size(); ++i) {
+      h << (i ? "," : "") << "[\"" << shapes[i].first << "\",[";
+      for (std::size_t k = 0; k < shapes[i].second.size(); ++k) h << (k ? "," : "") << shapes[i].second[k];
+      h << "]]";
+    }
+    h << R"(],"description":"test network"})";
+    return h.str();
+  }
+
+  static std::uint64_t fnv(const std::string& s) {
+    std::uint64_t h = 1469598103934665603ull;
+    for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
+    return h;
+  }
+
+  std::string bytes(const std::string& hdr, std::uint32_t version = 1) const {
+    std::string b = "RDBEATNN";
+    auto put32 = [&](std::uint32_t v) { b.append(reinterpret_cast<const char*>(&v), 4); };
+    put32(version);
+    put32(std::uint32_t(hdr.size()));
+    b += hdr;
+    for (const auto& t : tensors) b.append(reinterpret_cast<const char*>(t.data()), t.size() * 4);
+    const std::uint64_t h = fnv(b);
+    b.append(reinterpret_cast<const char*>(&h), 8);
+    return b;
+  }
+  std::string bytes() const { return bytes(header()); }
+
+  // The forward pass written out as plain loops, in double.
+  std::vector<std::array<double, 2>> reference(const FeatureMatrix& f) const {
+    const int T = int(f.frames()), C = channels;
+    std::size_t ti = 0;
+    const auto& mean = tensors[ti++];
+    const auto& sd = tensors[ti++];
+    auto at = [&](const std::vector<std::vector<double>>& x, int c, int t) {
+      return t < 0 || t >= T ? 0.0 : x[std::size_t(c)][std::size_t(t)];
+    };
+    auto offset = [&](int k, int taps, int d) { return (causal ? k - (taps - 1) : k - (taps - 1) / 2) * d; };
+    auto elu = [](double v) { return v > 0 ? v : std::exp(v) - 1.0; };
+    using Mat = std::vector<std::vector<double>>;
+    auto make = [](int rows, int cols) { return Mat(std::size_t(rows), std::vector<double>(std::size_t(cols))); };
+    Mat x = make(bands, T);
+    for (int t = 0; t < T; ++t)
+      for (int b = 0; b < bands; ++b)
+        x[std::size_t(b)][std::size_t(t)] = (f.frame(std::size_t(t))[std::size_t(b)] - mean[std::size_t(b)]) / sd[std::size_t(b)];
+    auto convolve = [&](const std::vector<std::vector<double>>& in, int in_ch, const std::vector<float>& w,
+                        const std::vector<float>& bias, int taps, int d) {
+      Mat out = make(C, T);
+      for (int o = 0; o < C; ++o)
+        for (int t = 0; t < T; ++t) {
+          double s = bias[std::size_t(o)];
+          for (int i = 0; i < in_ch; ++i)
+            for (int k = 0; k < taps; ++k)
+              s += w[std::size_t((o * in_ch + i) * taps + k)] * at(in, i, t + offset(k, taps, d));
+          out[std::size_t(o)][std::size_t(t)] = s;
+        }
+      return out;
+    };
+    const auto& w0 = tensors[ti++];
+    const auto& b0 = tensors[ti++];
+    auto h = convolve(x, bands, w0, b0, input_kernel, 1);
+    for (auto& row : h)
+      for (double& v : row) v = elu(v);
+    for (int d : dilations) {
+      const auto& dw = tensors[ti++];
+      const auto& db = tensors[ti++];
+      const auto& mw = tensors[ti++];
+      const auto& mb = tensors[ti++];
+      auto y = convolve(h, C, dw, db, kernel, d);
+      for (auto& row : y)
+        for (double& v : row) v = elu(v);
+      const auto z = convolve(y, C, mw, mb, 1, 1);
+      for (int c = 0; c < C; ++c)
+        for (int t = 0; t < T; ++t) h[std::size_t(c)][std::size_t(t)] += z[std::size_t(c)][std::size_t(t)];
+    }
+    const auto& hw = tensors[ti++];
+    const auto& hb = tensors[ti++];
+    const auto logits = [&] {
+      Mat out = make(2, T);
+      for (int o = 0; o < 2; ++o)
+        for (int t = 0; t < T; ++t) {
+          double s = hb[std::size_t(o)];
+          for (int c = 0; c < C; ++c) s += hw[std::size_t(o * C + c)] * h[std::size_t(c)][std::size_t(t)];
+          out[std::size_t(o)][std::size_t(t)] = s;
+        }
+      return out;
+    }();
+    std::vector<std::array<double, 2>> out(static_cast<std::size_t>(T));
+    for (int t = 0; t < T; ++t)
+      for (int o = 0; o < 2; ++o) out[std::size_t(t)][std::size_t(o)] = 1.0 / (1.0 + std::exp(-logits[std::size_t(o)][std::size_t(t)]));
+    return out;
+  }
+};
+
+void write(const std::string& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
+}
+
+std::string load_error(const std::string& path) {
+  try {
+    BeatNetwork::load(path);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(LogSpectrogram, ASineLightsItsOwnBandAndFramesAreCentredAtTheDocumentedTime) {
+  const SpectrogramConfig cfg;
+  std::vector<float> x(44100);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = float(0.5 * std::sin(2.0 * std::numbers::pi * 1000.0 * double(i) / 44100.0));
+  const FeatureMatrix m = log_spectrogram(x, cfg);
+  ASSERT_EQ(m.frames(), 100u);
+  const auto f = m.frame(50);
+  const std::size_t peak = std::size_t(std::max_element(f.begin(), f.end()) - f.begin());
+  // 1 kHz is log2(1000/30) * 12 = 60.7 semitones above 30 Hz; bands below
+  // ~200 Hz merge (one per bin), so the peak band is below 60 but well above the merged ones.
+  EXPECT_GT(f[peak], 5.0f);
+  EXPECT_LT(f[0], 0.5f);
+  EXPECT_GT(peak, 20u);
+  EXPECT_DOUBLE_EQ(cfg.frame_offset_s(), (441.0 - 1024.0) / 44100.0);
+}
+
+TEST(BeatNetwork, InferenceEqualsAPlainLoopForwardPass) {
+  for (bool causal : {false, true}) {
+    const TinyNet tiny(causal, causal ? 3u : 4u);
+    test::TempDir dir;
+    write(dir.file("net.rdnn"), tiny.bytes());
+    const auto net = BeatNetwork::load(dir.file("net.rdnn"));
+    EXPECT_EQ(net->causal(), causal);
+    EXPECT_EQ(net->receptive_field(), causal ? 2 + 2 * 7 : 1 + 7);
+    const FeatureMatrix f = log_spectrogram(test::drum_pattern(120.0, 3.0), net->features());
+    const Activations a = net->run(f);
+    const auto ref = tiny.reference(f);
+    ASSERT_EQ(a.frames(), f.frames());
+    double worst = 0.0;
+    for (std::size_t t = 0; t < ref.size(); ++t) {
+      worst = std::max(worst, std::abs(a.beat[t] - ref[t][0]));
+      worst = std::max(worst, std::abs(a.downbeat[t] - ref[t][1]));
+    }
+    EXPECT_LT(worst, 1e-4) << (causal ? "causal" : "non-causal");
+  }
+}
+
+TEST(BeatNetwork, StreamingGivesTheOfflineActivations) {
+  const TinyNet tiny(true, 9u);
+  test::TempDir dir;
+  write(dir.file("net.rdnn"), tiny.bytes());
+  const auto net = BeatNetwork::load(dir.file("net.rdnn"));
+  const FeatureMatrix f = log_spectrogram(test::drum_pattern(100.0, 4.0), net->features());
+  const Activations a = net->run(f);
+  BeatNetworkStream s(net);
+  for (std::size_t t = 0; t < f.frames(); ++t) {
+    const auto o = s.push(f.frame(t));
+    ASSERT_NEAR(o.beat, a.beat[t], 1e-5) << t;
+    ASSERT_NEAR(o.downbeat, a.downbeat[t], 1e-5) << t;
+  }
+}
+
+TEST(BeatNetwork, StreamingRefusesANetworkThatLooksAhead) {
+  const TinyNet tiny(false, 1u);
+  test::TempDir dir;
+  write(dir.file("net.rdnn"), tiny.bytes());
+  EXPECT_THROW(BeatNetworkStream(BeatNetwork::load(dir.file("net.rdnn"))), Error);
+}
+
+TEST(BeatNetwork, ACorruptFileIsAOneLineErrorNamingTheFile) {
+  const TinyNet tiny(false, 2u);
+  test::TempDir dir;
+  const std::string good = tiny.bytes();
+  struct Case {
+    std::string name, bytes, expect;
+  };
+  std::string flipped = good;
+  flipped[good.size() / 2] ^= 0x10;
+  std::string bad_magic = good;
+  bad_magic[0] = 'X';
+  std::vector<Case> cases = {
+      {"empty", "", "bad magic"},
+      {"magic", bad_magic, "bad magic"},
+      {"truncated", good.substr(0, good.size() - 100), "checksum"},
+      {"flipped", flipped, "checksum"},
+      {"version", tiny.bytes(tiny.header(), 7), "format version 7"},
+      {"arch", tiny.bytes(tiny.header("lstm")), "unknown network architecture 'lstm'"},
+      {"header", tiny.bytes("{not json"), "header is not JSON"},
+  };
+  TinyNet wrong = tiny;
+  wrong.shapes[2].second[0] = 4;  // conv0 claims 4 channels
+  cases.push_back({"shape", wrong.bytes(), "'conv0.weight' has the wrong shape"});
+  TinyNet missing = tiny;
+  missing.tensors.pop_back();
+  missing.shapes.pop_back();
+  cases.push_back({"tensors", missing.bytes(), "tensors, its architecture needs"});
+  TinyNet nan = tiny;
+  nan.tensors[4][0] = std::nanf("");
+  cases.push_back({"nan", nan.bytes(), "NaN"});
+  for (const Case& c : cases) {
+    const std::string path = dir.file(c.name + ".rdnn");
+    write(path, c.bytes);
+    const std::string e = load_error(path);
+    EXPECT_NE(e.find(path + ": "), std::string::npos) << c.name << ": " << e;
+    EXPECT_NE(e.find(c.expect), std::string::npos) << c.name << ": " << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << c.name;
+  }
+  EXPECT_NE(load_error(dir.file("absent.rdnn")).find("cannot open"), std::string::npos);
+  write(dir.file("good.rdnn"), good);
+  EXPECT_EQ(load_error(dir.file("good.rdnn")), "");
+}
+
+}  // namespace
+}  // namespace robodance::beat

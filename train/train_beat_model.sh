@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Rebuilds the shipped beat network, data/beat_tcn.rdnn, from data anyone can
+# get: the MIDI corpora (Groove MIDI Dataset, POP909, OpenMSX, Freedoom; see
+# README "Learned beat model") rendered with Debian's FluidSynth soundfonts.
+#
+#   train/train_beat_model.sh [MIDI_DIR] [WORK_DIR] [-- train_beat_model.py options]
+#
+# Fixed seeds throughout. On the 2-core development machine: rendering
+# ~25 min, features ~1 min, training as long as --minutes says (default 40).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+midi=${1:-../shared/corpus/midi}
+work=${2:-/tmp/robodance-train}
+shift $(( $# > 2 ? 2 : $# ))
+[[ ${1:-} == -- ]] && shift
+
+# Training only: none of these is needed to build or run robodance.
+PACKAGES=(python3-torch python3-numpy python3-mido fluidsynth sox ffmpeg
+          fluid-soundfont-gm timgm6mb-soundfont musescore-general-soundfont-small
+          fluidr3mono-gm-soundfont csound-soundfont)
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  if [ "$(id -u)" -eq 0 ]; then SUDO=""; else SUDO="sudo"; fi
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+cmake --preset release >/dev/null
+cmake --build --preset release --target robodance_features
+mkdir -p "$work"
+/usr/bin/python3 train/render_midi.py --midi "$midi" --out "$work" --jobs 2 --seed 1
+for split in train valid; do
+  find "$work/$split" -name '*.wav' -print0 | xargs -0 -n 64 build/release/robodance_features "$work/$split"
+done
+/usr/bin/python3 train/train_beat_model.py --data "$work" --out data/beat_tcn.rdnn "$@"

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Beat-tracking accuracy and speed, one table:
 #   - accuracy: ../shared/corpus/score.py (mir_eval) on the shared corpus for
-#     `robodance beats --method multifeature`, `--method paper` and `aubio beat`
+#     `robodance beats --method learned`, its causal `--realtime`,
+#     `--method multifeature`, `--method paper` and `aubio beat`
 #     (per-style tables from score.py first, then the summary);
 #   - speed: wall and CPU time (best of 3) of each beat command on one 5-minute
 #     44.1 kHz stereo WAV built with sox from the corpus, decode included.
@@ -9,10 +10,12 @@
 # Usage: bench/beat_accuracy.sh [CORPUS_DIR]
 # Environment (each command takes '{wav}' where the file goes):
 #   ROBODANCE   the CLI (default: build/release/robodance)
+#   LEARNED_BEATS LEARNED_TEMPO  learned-method commands (default: ... --method learned)
+#   CAUSAL_BEATS CAUSAL_TEMPO    its causal tracker (default: ... --method learned --realtime)
 #   MF_BEATS    MF_TEMPO     multifeature commands (default: $ROBODANCE beats/tempo ... --method multifeature)
 #   PAPER_BEATS PAPER_TEMPO  paper-method commands
 #   AUBIO_BEATS AUBIO_TEMPO  aubio's (default: aubio beat {wav} / aubio tempo {wav})
-#   SKIP        space-separated tracker names to leave out (multifeature paper aubio)
+#   SKIP        space-separated tracker names to leave out (learned causal multifeature paper aubio)
 set -euo pipefail
 
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -20,6 +23,10 @@ corpus=${1:-$here/../shared/corpus/synth}
 score=$(dirname "$corpus")/score.py
 python=/usr/bin/python3
 ROBODANCE=${ROBODANCE:-$here/build/release/robodance}
+LEARNED_BEATS=${LEARNED_BEATS:-"$ROBODANCE beats {wav} --method learned"}
+LEARNED_TEMPO=${LEARNED_TEMPO:-"$ROBODANCE tempo {wav} --method learned"}
+CAUSAL_BEATS=${CAUSAL_BEATS:-"$ROBODANCE beats {wav} --method learned --realtime"}
+CAUSAL_TEMPO=${CAUSAL_TEMPO:-"$ROBODANCE tempo {wav} --method learned --realtime"}
 MF_BEATS=${MF_BEATS:-"$ROBODANCE beats {wav} --method multifeature"}
 MF_TEMPO=${MF_TEMPO:-"$ROBODANCE tempo {wav} --method multifeature"}
 PAPER_BEATS=${PAPER_BEATS:-"$ROBODANCE beats {wav} --method paper"}
@@ -34,9 +41,9 @@ command -v sox >/dev/null || { echo "beat_accuracy: sox is not installed" >&2; e
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-# The 5-minute stereo WAV: the first ten corpus excerpts back to back.
-mapfile -t parts < <(ls "$corpus"/*.flac | head -n 10)
-sox "${parts[@]}" -r 44100 -c 2 -b 16 "$work/five_min.wav"
+# The 5-minute stereo WAV: the first corpus files back to back, cut to 5 min.
+mapfile -t parts < <(ls "$corpus"/*.flac "$corpus"/*.ogg "$corpus"/*.wav 2>/dev/null | head -n 10)
+sox "${parts[@]}" -r 44100 -c 2 -b 16 "$work/five_min.wav" trim 0 300
 long_s=$(soxi -D "$work/five_min.wav")
 
 # Best-of-3 wall and CPU (user+sys) seconds of a command on the long file.
@@ -53,7 +60,7 @@ time_cmd() {
 }
 
 names=()
-for spec in "multifeature|$MF_BEATS|$MF_TEMPO" "paper|$PAPER_BEATS|$PAPER_TEMPO" "aubio|$AUBIO_BEATS|$AUBIO_TEMPO"; do
+for spec in "learned|$LEARNED_BEATS|$LEARNED_TEMPO" "causal|$CAUSAL_BEATS|$CAUSAL_TEMPO" "multifeature|$MF_BEATS|$MF_TEMPO" "paper|$PAPER_BEATS|$PAPER_TEMPO" "aubio|$AUBIO_BEATS|$AUBIO_TEMPO"; do
   IFS='|' read -r name beats tempo <<<"$spec"
   [[ " $SKIP " == *" $name "* ]] && continue
   names+=("$name")

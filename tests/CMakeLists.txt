@@ -1,5 +1,5 @@
-# One test executable per *_test.cpp, mirroring src/ (tests/beat/onset_test.cpp
-# tests src/beat/onset.cpp), linked to its own layer only. Tests find the
+# One test executable per *_test.cpp, mirroring src/ (tests/beat/tempo_test.cpp
+# tests src/beat/paper/tempo.cpp), linked to its own layer only. Tests find the
 # development material through ROBODANCE_SHARED_DIR (../shared beside the
 # checkout) and skip, saying why, when it is absent.
 include(GoogleTest)

@@ -12,8 +12,14 @@ Beats analyse_file(const std::string& path, const AnalyseConfig& cfg) {
   audio::StreamConfig scfg;
   scfg.sample_rate = cfg.sample_rate;
   scfg.on_progress = cfg.on_progress;
-  // The causal tracker is the paper's two-state model: it is what runs live,
-  // whatever offline method is chosen.
+  // The causal tracker of the learned method is its causal network with the
+  // DBN filtered forward; every other method's is the paper's two-state model.
+  if (cfg.realtime && cfg.method == Method::learned) {
+    const auto net = BeatNetwork::load_default_causal();
+    scfg.sample_rate = net->features().sample_rate;
+    audio::MonoStream stream(path, scfg);
+    return track_learned_causal(stream, net);
+  }
   if (cfg.realtime || cfg.method == Method::paper) {
     audio::MonoStream stream(path, scfg);
     PaperConfig pcfg;

@@ -11,6 +11,7 @@
 #include "backends.hpp"
 #include "common.hpp"
 #include "robodance/audio/live_input.hpp"
+#include "robodance/beat/learned.hpp"
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
 #include "robodance/robot/poses.hpp"
@@ -33,6 +34,7 @@ struct LiveOptions {
   std::string log;
   bool precompute = false;
   bool list_devices = false;
+  std::string method = "default";
 };
 
 std::atomic<bool> g_stop{false};
@@ -78,8 +80,11 @@ void run_live(const LiveOptions& o) {
   }
   audio::LiveConfig in_cfg;
   in_cfg.timeout_s = o.timeout_s;
-  dance::LiveSession session;
-  in_cfg.sample_rate = session.tracker().config().sample_rate;
+  dance::LiveSessionConfig session_cfg;
+  if (o.method == "learned" || (o.method == "default" && beat::default_method == beat::Method::learned))
+    session_cfg.network = beat::BeatNetwork::load_default_causal();
+  dance::LiveSession session(session_cfg);
+  in_cfg.sample_rate = session.sample_rate();
   const audio::LiveInputOptions in_opt = input_options(o);
 
   std::unique_ptr<robot::Backend> backend;
@@ -205,6 +210,11 @@ void register_live_command(CLI::App& app) {
   c->add_flag("--precompute", o.precompute, "Learn the Q tables of every tempo band before dancing (else on demand)");
   c->add_option("--log", o.log, "Session log (JSON Lines, written as it happens: beats, tempo, moves, rewards)");
   c->add_flag("--list-devices", o.list_devices, "List the capture devices and exit");
+  c->add_option("--method", o.method,
+                "Causal tracker: paper (Davies two-state model) or learned (causal beat network + DBN filter); "
+                "default: " + std::string(beat::to_string(beat::default_method) == std::string("learned") ? "learned" : "paper"))
+      ->check(CLI::IsMember({"paper", "multifeature", "learned", "default"}))
+      ->capture_default_str();
   c->callback([] { run_live(o); });
 }
 

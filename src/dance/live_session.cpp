@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <optional>
 
 #include "live_dancer_thread.hpp"
 #include "robodance/dance/live.hpp"
@@ -12,6 +13,7 @@ namespace robodance::dance {
 
 void LiveSessionConfig::validate() const {
   tracker.validate();
+  if (network) learned.validate();
   if (!(tempo_change_ratio > 0.0 && tempo_change_ratio < 1.0)) {
     char msg[96];
     std::snprintf(msg, sizeof msg, "tempo_change_ratio must be in (0, 1), got %g", tempo_change_ratio);
@@ -21,7 +23,9 @@ void LiveSessionConfig::validate() const {
 
 struct LiveSession::Impl {
   LiveSessionConfig cfg;
-  beat::DaviesTracker tracker;
+  std::optional<beat::DaviesTracker> davies;
+  std::optional<beat::LearnedTracker> learned;
+  int rate;
   std::vector<LiveListener*> listeners;
   LiveDancer* dancer = nullptr;
   std::unique_ptr<LiveDancerThread> dancer_thread;  // set_dancer(.., true)
@@ -34,9 +38,23 @@ struct LiveSession::Impl {
   Bpm reported_bpm = 0.0;
   bool finished = false;
 
-  explicit Impl(LiveSessionConfig c) : cfg((c.validate(), c)), tracker(c.tracker), hop(std::size_t(c.tracker.hop)) {}
+  explicit Impl(LiveSessionConfig c) : cfg((c.validate(), c)) {
+    if (cfg.network) {
+      learned.emplace(cfg.network, cfg.learned);
+      rate = learned->sample_rate();
+      hop.resize(std::size_t(learned->hop()));
+    } else {
+      davies.emplace(cfg.tracker);
+      rate = cfg.tracker.sample_rate;
+      hop.resize(std::size_t(cfg.tracker.hop));
+    }
+  }
 
-  Seconds now_s() const { return double(samples) / cfg.tracker.sample_rate; }
+  Seconds now_s() const { return double(samples) / rate; }
+
+  std::span<const beat::TrackedBeat> push_hop() {
+    return davies ? davies->push_audio(hop) : learned->push_audio(hop);
+  }
 
   void handle(std::span<const beat::TrackedBeat> predicted) {
     check_tempo();
@@ -54,9 +72,23 @@ struct LiveSession::Impl {
   }
 
   void check_tempo() {
-    if (tracker.analyses() == analyses_seen) return;
-    analyses_seen = tracker.analyses();
-    const beat::Analysis& a = tracker.last_analysis();
+    beat::Analysis a;
+    if (davies) {
+      if (davies->analyses() == analyses_seen) return;
+      analyses_seen = davies->analyses();
+      a = davies->last_analysis();
+    } else {
+      // The filter's tempo is read twice a second, as often as the paper's analyses.
+      const std::int64_t every = std::int64_t(rate / 2 / learned->hop());
+      if (learned->frames() / every == analyses_seen) return;
+      analyses_seen = learned->frames() / every;
+      a.time_s = now_s();
+      a.bpm = learned->bpm();
+      a.meter = 4;
+      a.state = now_s() >= cfg.learned.warmup_s && learned->confidence() >= cfg.learned.min_confidence
+                    ? beat::TrackerState::context
+                    : beat::TrackerState::general;
+    }
     if (a.state != beat::TrackerState::context || !(a.bpm > 0.0)) return;
     if (reported_bpm > 0.0 && std::abs(a.bpm - reported_bpm) <= cfg.tempo_change_ratio * reported_bpm) return;
     const LiveTempo t{a.time_s, reported_bpm, a.bpm, a.state, a.meter};
@@ -92,7 +124,7 @@ void LiveSession::push(std::span<const float> mono) {
     at += n;
     if (s.hop_fill == hop) {
       s.hop_fill = 0;
-      s.handle(s.tracker.push_audio(s.hop));
+      s.handle(s.push_hop());
     }
   }
   if (s.dancer_thread) s.dancer_thread->drain(s.listeners);
@@ -102,7 +134,7 @@ void LiveSession::finish() {
   Impl& s = *impl_;
   if (s.finished) return;
   s.finished = true;
-  s.handle(s.tracker.finish());
+  s.handle(s.davies ? s.davies->finish() : s.learned->finish());
   // Every move and learned event reaches the log before its end line, even
   // when the dancer's backend faulted (rethrown after the end line).
   std::exception_ptr error;
@@ -122,7 +154,8 @@ void LiveSession::warn(const std::string& message) {
 }
 
 Seconds LiveSession::time_s() const { return impl_->now_s(); }
-const beat::DaviesTracker& LiveSession::tracker() const { return impl_->tracker; }
+int LiveSession::sample_rate() const { return impl_->rate; }
+const char* LiveSession::tracker_name() const { return impl_->davies ? "paper" : "learned"; }
 std::int64_t LiveSession::beats() const { return impl_->beats; }
 Bpm LiveSession::bpm() const { return impl_->reported_bpm; }
 

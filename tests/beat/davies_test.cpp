@@ -1,4 +1,4 @@
-// Tests for src/beat/davies.cpp: the two-state tracker on click tracks and
+// Tests for src/beat/paper/davies.cpp: the two-state tracker on click tracks and
 // drum patterns with known beats (tests/support), silence, tempo changes,
 // and the agreement of its two entry points.
 #include "robodance/beat/davies.hpp"
@@ -312,6 +312,41 @@ TEST(DaviesTracker, ValidatesItsConfig) {
   EXPECT_THROW(t.push_audio(short_hop), Error);
   EXPECT_THROW(t.push_odf(-1.0f), Error);
   EXPECT_THROW(t.push_odf(std::nanf("")), Error);
+}
+
+TEST(DaviesTracker, ChangeSigmasGovernTempoChanges) {
+  // The step of FollowsATempoStep: with a disagreement threshold no period
+  // reaches, the 100 BPM hypothesis is never replaced.
+  std::vector<float> x = test::click_track(100.0, 24.0, kRate);
+  const std::vector<float> second = test::click_track(130.0, 24.0, kRate, 0.0);
+  x.insert(x.end(), second.begin(), second.end());
+  EXPECT_NEAR(track(x).last.bpm, 130.0, 2.6);
+  DaviesConfig stubborn;
+  stubborn.change_sigmas = 1000.0;
+  EXPECT_NEAR(track(x, stubborn).last.bpm, 100.0, 5.0);
+}
+
+TEST(DaviesTracker, ValidatesItsRuleFields) {
+  const auto message = [](const DaviesConfig& cfg) -> std::string {
+    try {
+      cfg.validate();
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  DaviesConfig c;
+  c.change_sigmas = -1.0;
+  EXPECT_EQ(message(c), "davies: change_sigmas must be finite and >= 0, got -1");
+  c = {};
+  c.consistency_sigmas = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(message(c), "davies: consistency_sigmas must be finite and >= 0, got inf");
+  c = {};
+  c.phase_prior_periods = -0.5;
+  EXPECT_EQ(message(c), "davies: phase_prior_periods must be finite and >= 0, got -0.5");
+  c = {};
+  c.meter_peak_lags = -1;
+  EXPECT_EQ(message(c), "davies: meter_peak_lags must be in 0..16, got -1");
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
-// Tests for src/beat/multifeature_onset.cpp, multifeature_odf.cpp and
-// multifeature_config.cpp: the streaming features and the onset function.
+// Tests for src/beat/multifeature/onset.cpp, odf.cpp and config.cpp: the
+// streaming features, the onset function and the config's validation.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -95,6 +95,56 @@ TEST(MultifeatureOnset, OnsetFunctionPeaksOnClicks) {
     for (long i = q0; i <= q1; ++i) between = std::max(between, odf[std::size_t(i)]);
     EXPECT_GT(peak, 5.0f * between + 0.1f) << "click " << k << " at " << clicks[k] << " s";
   }
+}
+
+TEST(MultifeatureConfig, RuleGroupsRejectBadValuesNamingTheField) {
+  const auto message = [](const MultifeatureConfig& cfg) -> std::string {
+    try {
+      cfg.validate();
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  MultifeatureConfig c;
+  c.onset.normalise_floor = 0.0;
+  EXPECT_EQ(message(c), "multifeature: onset.normalise_floor must be positive, got 0");
+  c = {};
+  c.tempo.harmonics = 0;
+  EXPECT_EQ(message(c), "multifeature: tempo.harmonics must be in 1..16, got 0");
+  c = {};
+  c.track.max_period_change = 0.6;  // would overflow the one-byte backpointer
+  EXPECT_EQ(message(c), "multifeature: track.max_period_change must be in [0, 0.5], got 0.6");
+  c = {};
+  c.level.onbeat_min = -0.1;
+  EXPECT_EQ(message(c), "multifeature: level.onbeat_min must be in [0, 1], got -0.1");
+  c = {};
+  c.level.backbeat_min = std::nan("");
+  EXPECT_EQ(message(c), "multifeature: level.backbeat_min must be finite and >= 0, got nan");
+  c = {};
+  c.meter.accent_frames = -1;
+  EXPECT_EQ(message(c), "multifeature: meter.accent_frames must be in 0..50, got -1");
+}
+
+TEST(MultifeatureOnset, FluxMaxFilterLowersTheFlux) {
+  // SuperFlux's maximum filter compares with the neighbouring bands too, so
+  // without it (flux_max_bands = 0) the flux can only be larger.
+  MultifeatureConfig plain;
+  plain.onset.flux_max_bands = 0;
+  const std::vector<float> x = test::drum_pattern(100.0, 4.0);
+  MultifeatureOnset with_filter, without(plain);
+  with_filter.push_samples(x);
+  without.push_samples(x);
+  const OnsetFeatures& a = with_filter.features();
+  const OnsetFeatures& b = without.features();
+  ASSERT_EQ(a.frames(), b.frames());
+  double sum_a = 0.0, sum_b = 0.0;
+  for (std::size_t t = 0; t < a.frames(); ++t) {
+    EXPECT_LE(a.mid[t], b.mid[t] + 1e-4f) << t;
+    sum_a += a.low[t] + a.mid[t] + a.high[t];
+    sum_b += b.low[t] + b.mid[t] + b.high[t];
+  }
+  EXPECT_GT(sum_b, 1.05 * sum_a);
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-// Tests for the multifeature tracker (src/beat/multifeature_track.cpp and the
+// Tests for the multifeature tracker (src/beat/multifeature/track.cpp and the
 // tempo, beat-decoding, level and meter stages it wires): synthesised signals
 // whose beats are known.
 #include <gtest/gtest.h>
@@ -165,6 +165,53 @@ TEST(Multifeature, DecodeBeatsOnASyntheticOnsetFunction) {
   const std::vector<double> beats = decode_beats(odf, path);
   ASSERT_EQ(beats.size(), 20u);
   for (std::size_t k = 0; k < beats.size(); ++k) EXPECT_DOUBLE_EQ(beats[k], 20.0 + 50.0 * double(k));
+}
+
+TEST(MultifeatureConfig, NarrowTempoPathBandCannotFollowAStep) {
+  // Impulses at 100 BPM for 20 s, then 130 BPM: the default band (~45 %)
+  // follows the step, a band of one state either side does not.
+  std::vector<float> odf(4000, 0.0f);
+  for (double t = 10.0; t < 2000.0; t += 60.0) odf[std::size_t(t)] = 1.0f;
+  for (double t = 2000.0; t < 4000.0; t += 6000.0 / 130.0) odf[std::size_t(t)] = 1.0f;
+  const auto spread = [&](const MultifeatureConfig& cfg) {
+    const TempoPath path = estimate_tempo_path(odf, cfg);
+    const auto [lo, hi] = std::minmax_element(path.period_frames.begin(), path.period_frames.end());
+    return double(*hi) / double(*lo);
+  };
+  MultifeatureConfig narrow;
+  narrow.tempo.path_band_octaves = 0.01;
+  EXPECT_GT(spread({}), 1.2);
+  EXPECT_LT(spread(narrow), 1.03);
+}
+
+TEST(MultifeatureConfig, SilenceFluxDecidesWhatIsSilent) {
+  const std::vector<float> x = test::click_track(120.0, 10.0);
+  EXPECT_FALSE(track_multifeature(x).silent);
+  MultifeatureConfig deaf;
+  deaf.track.silence_flux = 1e6;  // no click reaches it
+  const Beats b = track_multifeature(x, deaf);
+  EXPECT_TRUE(b.silent);
+  EXPECT_TRUE(b.times_s.empty());
+}
+
+TEST(MultifeatureConfig, LevelMovesCorrectADoubledTempo) {
+  // At 60 BPM the drum pattern's eighths (hats) form a 120 BPM pulse; the
+  // level check halves it. Without moves the 120 BPM reading stays.
+  const std::vector<float> x = test::drum_pattern(60.0, kDuration_s);
+  EXPECT_NEAR(track_multifeature(x).bpm, 60.0, kBpmTolerance * 60.0);
+  MultifeatureConfig fixed;
+  fixed.level.max_moves = 0;
+  EXPECT_NEAR(track_multifeature(x, fixed).bpm, 120.0, kBpmTolerance * 120.0);
+}
+
+TEST(MultifeatureConfig, MeterNeedsMinBeats) {
+  const std::vector<float> waltz = test::drum_pattern(120.0, kDuration_s, 44100, 0.5, 3);
+  MultifeatureConfig cfg;
+  cfg.meter.min_beats = 1000;  // more beats than the clip has: meter unknown (4), no downbeats
+  const Beats b = track_multifeature(waltz, cfg);
+  EXPECT_EQ(b.meter, 4);
+  EXPECT_TRUE(b.downbeats_s.empty());
+  EXPECT_FALSE(b.times_s.empty());
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-// Tests for src/beat/onset.cpp: the complex-domain onset function on
+// Tests for src/beat/paper/onset.cpp: the complex-domain onset function on
 // hand-made spectra (hand-computed values) and on STFT frames of known signals.
 #include "robodance/beat/onset.hpp"
 

@@ -1,4 +1,4 @@
-// Tests for src/beat/paper.cpp: track_paper over WAV files written in a temp
+// Tests for src/beat/paper/paper.cpp: track_paper over WAV files written in a temp
 // folder (through the audio layer) and over samples in memory.
 #include "robodance/beat/paper.hpp"
 

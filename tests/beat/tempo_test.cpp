@@ -1,4 +1,4 @@
-// Tests for src/beat/tempo.cpp: the building blocks of Davies' tracker on
+// Tests for src/beat/paper/tempo.cpp: the building blocks of Davies' tracker on
 // hand-made onset functions and autocorrelations with known answers.
 #include "robodance/beat/tempo.hpp"
 
@@ -161,6 +161,17 @@ TEST(ImpulseTrainAlignment, FindsTheAgeOfTheLastBeat) {
   EXPECT_EQ(argmax(score2, 0, 44), 12);
   EXPECT_THROW(impulse_train_alignment(odf, 40.0, recency, std::span(score).first(10)), Error);
   EXPECT_THROW(impulse_train_alignment(odf, 0.5, recency, score), Error);
+}
+
+TEST(Meter, PeakLagsWidenWhereTheAcfIsRead) {
+  // A waltz whose bar peaks sit two lags late (at 122 and 242 for a period of
+  // 40): read within +-2 lags they say 3, at the exact multiples nothing does.
+  std::vector<float> acf(512, 0.0f);
+  acf[80] = acf[160] = 0.5f;
+  acf[122] = acf[242] = 1.0f;
+  EXPECT_EQ(meter_from_acf(acf, 40.0), 3);
+  EXPECT_EQ(meter_from_acf(acf, 40.0, 0), 4);
+  EXPECT_THROW(meter_from_acf(acf, 40.0, -1), Error);
 }
 
 }  // namespace

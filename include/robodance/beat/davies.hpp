@@ -117,7 +117,19 @@ struct DaviesConfig {
   /// that step (tests/dance/live_test.cpp), 0.15..0.2 equal (corpus F 0.873),
   /// 0.25..0.3 corpus F 0.863, 0.5 stepchange-00 re-locks in 4.98 s.
   double change_support = 0.2;
+  /// The general periods "agree" (consistent_frames, change_frames) when they
+  /// span at most this x context_sigma_s, i.e. lie within +-1 sigma.
+  double consistency_sigmas = 2.0;
+  /// A general period "disagrees" with the context (a tempo change, and
+  /// fast_change's new period) when further from it than this x context_sigma_s.
+  double change_sigmas = 2.0;
   double phase_sigma = 0.125; ///< context phase prior width, as a fraction of the beat period
+  /// The phase prior applies only while the last beat returned is less than
+  /// this many beat periods back (after a gap the predicted beat is stale).
+  double phase_prior_periods = 2.0;
+  /// Meter (3 or 4): the ACF at multiples of the period is read as its
+  /// largest value within +-this many lags (meter_from_acf).
+  int meter_peak_lags = 2;
   /// Half-life of the recency weighting of beat alignment (measured). Davies (and aubio)
   /// use one 120 BPM period, 0.5 s; on the development corpus that gives
   /// F 0.74 against 0.85 at 2 s (flat from 1.5 s up): with 0.5 s one

@@ -83,6 +83,69 @@ struct MultifeatureConfig {
   double tempo_tightness = 6.0;  ///< weight of (log(period / tempo path))^2
   double timing_tightness = 40.0;  ///< weight of (log(period / previous period))^2
 
+  // --- rules: the tracker's thresholds, named (defaults measured as above) --
+
+  /// Onset function (multifeature/onset.cpp, odf.cpp).
+  struct OnsetRules {
+    /// SuperFlux maximum filter: flux against the max of +-this many neighbouring bands (0: plain flux).
+    int flux_max_bands = 1;
+    /// Normalisation floor, x global RMS: near-silent passages are not blown up to full scale.
+    double normalise_floor = 0.1;
+    /// Local mean removed from the combined function: dense passages do not lift every frame.
+    Seconds mean_window_s = 1.0;
+  } onset;
+
+  /// Tempogram and tempo path (multifeature/tempogram.cpp, tempo_path.cpp).
+  struct TempoRules {
+    int harmonics = 4;             ///< metrical multiples of each period summed in the tempogram
+    double max_lag_fraction = 0.5; ///< of the window: longer lags rest on too few products
+    /// The path's states either side of the global tempo [octaves]: 0.54 = log2(1.45),
+    /// a step of up to ~45 % is followed, a metrical-level flip (an octave) is not.
+    double path_band_octaves = 0.54;
+    double observation_weight = 4.0;  ///< tempogram salience (normalised per window) -> log-likelihood
+  } tempo;
+
+  /// Beat decoding and the beats returned (multifeature/beat_dp.cpp, track.cpp).
+  struct TrackRules {
+    /// Largest change of the period from one beat to the next, as a fraction of it
+    /// (plus one frame); the backpointer is one byte, so at most 0.5.
+    double max_period_change = 0.08;
+    int refine_frames = 2;      ///< a beat moves to the onset-function peak within +-this many frames
+    /// No frame's low+mid+high flux reaches this [log units]: silent (nothing above ~-60 dB).
+    double silence_flux = 1.0;
+    int curve_intervals = 5;    ///< inter-beat intervals in each tempo-curve median (one late beat is no change)
+  } track;
+
+  /// Metrical-level check on the tracked beats (multifeature/level.cpp, track.cpp):
+  /// the rules of level_change() in the order they are tried.
+  struct LevelRules {
+    int min_beats = 8;            ///< fewer tracked beats: no level check
+    int beat_accent_frames = 2;   ///< accent at a beat: the max within +-this many frames
+    int between_accent_frames = 1;  ///< accent between beats (half, thirds, quarters): within +-this
+    double onbeat_accent = 0.25;  ///< a beat is "on an onset" when its accent exceeds this x the mean
+    double onbeat_min = 0.65;     ///< fewer beats on onsets: the level cuts across the bar, try 3/2 and 2/3
+    double swing_mid_min = 0.6;   ///< swing (double): half-way accent above this,
+    double swing_ternary_min = 0.12;  ///< long-short accent above this,
+    double swing_ratio = 1.5;     ///< and above this x the quarter-position accent
+    double mid_double = 0.9;      ///< half-way points at least this strong are beats: double
+    double bass_mid_min = 0.4;    ///< ... or at least this strong
+    double bass_low_mid = 1.1;    ///< and carrying at least this x the beats' bass: double
+    Bpm bass_halve_min_bpm = 55.0;  ///< bass halving only when half the tempo is at least this
+    double low_alt_min = 1.6;     ///< bass strong/weak beat ratio at least this
+    double mh_alt_min = 0.8;      ///< and the weak beats carry no backbeat (mid+high ratio at least this): halve
+    Bpm backbeat_halve_min_bpm = 60.0;  ///< backbeat halving only when half the tempo is at least this
+    double backbeat_min = 1.9;    ///< backbeat every four beats (phase ratio at least this): halve
+    int max_moves = 2;            ///< level changes at most this many times (never back)
+    /// A 3/2 or 2/3 level is taken when this much larger a fraction of its beats is on onsets.
+    double move_margin = 0.05;
+  } level;
+
+  /// Meter and downbeats (multifeature/meter.cpp, track.cpp).
+  struct MeterRules {
+    int min_beats = 12;      ///< fewer tracked beats: meter 4, no downbeats
+    int accent_frames = 2;   ///< a beat's low-band accent: the max within +-this many frames
+  } meter;
+
   StftConfig stft() const { return {sample_rate, frame, hop}; }
   double frame_rate_hz() const { return double(sample_rate) / hop; }
   /// Throws robodance::Error("multifeature: <field> must be ..., got X") on the first bad field.

@@ -60,8 +60,10 @@ double quadratic_peak_position(std::span<const float> x, int i);
 
 /// Meter from the ACF at multiples of the beat period (Davies 2007, context-dependent state):
 /// 3 when the ACF energy around 3 and 6 periods exceeds that around 2 and 4
-/// periods, else 4. Lags beyond the ACF count 0.
-int meter_from_acf(std::span<const float> acf, double beat_period);
+/// periods, else 4. "Around": the largest ACF value within +-peak_lags lags
+/// (the peaks of a real onset function are a few samples wide). Lags beyond
+/// the ACF count 0.
+int meter_from_acf(std::span<const float> acf, double beat_period, int peak_lags = 2);
 
 /// Beat alignment by cross-correlation with an impulse train (Davies 2007, beat alignment):
 /// `odf` is the analysis frame, oldest first; `recency` is a weighting indexed

@@ -7,7 +7,7 @@
 /// change in the beat rate", with "the same learning algorithm ... according
 /// to the continuously changing beat rate").
 ///
-///   audio blocks -> LiveSession::push() -> DaviesTracker (hop 512)
+///   audio blocks -> LiveSession::push() -> DaviesTracker (hop 512) or LearnedTracker (hop 441)
 ///     -> LiveListener::on_beat / on_tempo           (each beat once, in order)
 ///     -> LiveDancer::on_beat -> Backend::execute    (moves scheduled on beats)
 ///     -> LiveListener::on_move
@@ -55,6 +55,7 @@
 #include <vector>
 
 #include "robodance/beat/davies.hpp"
+#include "robodance/beat/learned.hpp"
 #include "robodance/learn/qlearning.hpp"
 #include "robodance/learn/qtable.hpp"
 #include "robodance/robot/backend.hpp"
@@ -227,6 +228,10 @@ learn::LearningResult learn_band_kinematic(const robot::Model& model, const robo
 
 struct LiveSessionConfig {
   beat::DaviesConfig tracker;       ///< the paper's tracker (44.1 kHz, hop 512)
+  /// A causal beat network: when set, the learned tracker (LearnedTracker,
+  /// hop 441) runs instead of the paper's, with `learned` its parameters.
+  std::shared_ptr<const beat::BeatNetwork> network;
+  beat::LearnedTrackerConfig learned;
   /// A tempo change is reported when an analysis in the context state differs
   /// from the last reported tempo by more than this fraction (4 %: above the
   /// context state's jitter, well below any musical tempo change).
@@ -261,7 +266,8 @@ class LiveSession {
   void warn(const std::string& message);
 
   Seconds time_s() const;                 ///< stream time pushed so far
-  const beat::DaviesTracker& tracker() const;
+  int sample_rate() const;                ///< of the samples push() takes
+  const char* tracker_name() const;       ///< "paper" or "learned"
   std::int64_t beats() const;             ///< reported so far
   Bpm bpm() const;                        ///< the last reported tempo (0 before)
 

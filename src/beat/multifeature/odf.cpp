@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "multifeature_detail.hpp"
+#include "detail.hpp"
 #include "robodance/beat/multifeature.hpp"
 
 namespace robodance::beat {
@@ -30,7 +30,7 @@ std::vector<float> normalised(const std::vector<float>& x, double frame_rate_hz,
   global = n ? std::sqrt(global / double(n)) : 0.0;
   if (!(global > 0.0)) return out;  // a silent feature adds nothing
   // The floor keeps near-silent passages from being blown up to full scale.
-  const double floor = 0.1 * global;
+  const double floor = cfg.onset.normalise_floor * global;
   const std::size_t window = std::max<std::size_t>(1, std::size_t(cfg.normalise_window_s * frame_rate_hz));
   const std::vector<double> ms = moving_mean(x, window, true);
   for (std::size_t i = 0; i < n; ++i) out[i] = float(x[i] / std::max(std::sqrt(ms[i]), floor));
@@ -56,8 +56,9 @@ std::vector<float> onset_function(const OnsetFeatures& f, const MultifeatureConf
   }
   if (wsum <= 0.0) return std::vector<float>(n, 0.0f);
   for (float& v : combined) v = float(v / wsum);
-  // Removing the local mean (1 s) keeps dense passages from lifting every frame.
-  const std::vector<double> mean = detail::moving_mean(combined, std::size_t(f.frame_rate_hz), false);
+  // Removing the local mean keeps dense passages from lifting every frame.
+  const std::vector<double> mean =
+      detail::moving_mean(combined, std::size_t(cfg.onset.mean_window_s * f.frame_rate_hz), false);
   for (std::size_t i = 0; i < n; ++i) combined[i] = std::max(0.0f, float(combined[i] - mean[i]));
   return combined;
 }

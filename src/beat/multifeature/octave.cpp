@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "multifeature_detail.hpp"
+#include "detail.hpp"
 
 namespace robodance::beat::detail {
 

@@ -1,4 +1,4 @@
-// Internals shared by the multifeature_*.cpp files (not installed).
+// Internals shared by the multifeature method's files (not installed).
 #pragma once
 #include <span>
 #include <vector>
@@ -34,7 +34,8 @@ struct MeterEstimate {
   int meter = 4;
   int first_downbeat = 0;
 };
-MeterEstimate estimate_meter(const OnsetFeatures& f, std::span<const double> beat_frames);
+MeterEstimate estimate_meter(const OnsetFeatures& f, std::span<const double> beat_frames,
+                             const MultifeatureConfig::MeterRules& rules);
 
 /// Metrical-level cues measured on tracked beats (accents are maxima of a
 /// normalised feature near a position, relative to the mean accent at the beats).
@@ -53,6 +54,6 @@ LevelStats level_stats(const OnsetFeatures& f, std::span<const float> odf, std::
                        const MultifeatureConfig& cfg);
 /// The factor (1, 2 or 0.5) by which the level's tempo should change; 1.5
 /// means "3/2 or 2/3, whichever lands more beats on onsets".
-double level_change(const LevelStats& s, Bpm bpm);
+double level_change(const LevelStats& s, Bpm bpm, const MultifeatureConfig::LevelRules& rules);
 
 }  // namespace robodance::beat::detail

@@ -8,7 +8,7 @@
 #include <complex>
 #include <mutex>
 
-#include "multifeature_detail.hpp"
+#include "detail.hpp"
 
 namespace robodance::beat::detail {
 namespace {
@@ -90,19 +90,18 @@ Tempogram compute_tempogram(std::span<const float> odf, double frame_rate_hz, co
   tg.salience.assign(tg.windows * tg.bpm.size(), 0.0f);
   Autocorrelation acf(win);
   std::vector<double> r;
-  constexpr int harmonics = 4;
   for (std::size_t w = 0; w < tg.windows; ++w) {
     const std::size_t centre = w * tg.step_frames;
     std::size_t lo = centre > win / 2 ? centre - win / 2 : 0;
     if (lo + win > n) lo = n - win;
     acf.run(odf.subspan(lo, win), r);
     // Lags beyond half the window rest on too few products to be trusted.
-    const double max_lag = 0.5 * double(win);
+    const double max_lag = cfg.tempo.max_lag_fraction * double(win);
     for (std::size_t s = 0; s < tg.bpm.size(); ++s) {
       const double lag = 60.0 * frame_rate_hz / tg.bpm[s];
       double sum = 0.0;
       int used = 0;
-      for (int h = 1; h <= harmonics && h * lag < max_lag; ++h, ++used) sum += peak_near(r, h * lag);
+      for (int h = 1; h <= cfg.tempo.harmonics && h * lag < max_lag; ++h, ++used) sum += peak_near(r, h * lag);
       tg.salience[w * tg.bpm.size() + s] = used > 0 ? float(std::max(0.0, sum / used)) : 0.0f;
     }
   }

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <limits>
 
-#include "multifeature_detail.hpp"
+#include "detail.hpp"
 
 namespace robodance::beat {
 
@@ -25,13 +25,13 @@ TempoPath estimate_tempo_path(std::span<const float> odf, const MultifeatureConf
   }
   path.global_bpm = tg.bpm[global];
 
-  // log2(1.45): a step change of up to ~45 % either side of the global tempo.
-  const int band = int(std::ceil(0.54 * cfg.tempo_states_per_octave));
+  // A step change of up to ~45 % either side of the global tempo (path_band_octaves).
+  const int band = int(std::ceil(cfg.tempo.path_band_octaves * cfg.tempo_states_per_octave));
   const int lo = std::max(0, int(global) - band);
   const int hi = std::min(int(tg.bpm.size()) - 1, int(global) + band);
   const int n = hi - lo + 1;
   const double drift_states = cfg.tempo_drift_octaves * cfg.tempo_states_per_octave;
-  constexpr double obs_scale = 4.0;  // salience (normalised per window) -> log-likelihood
+  const double obs_scale = cfg.tempo.observation_weight;  // salience -> log-likelihood
 
   std::vector<double> score(n), next(n);
   std::vector<std::uint16_t> back(tg.windows * std::size_t(n));

@@ -2,6 +2,7 @@
 // derives sizes from the config, so a bad value fails here with its name.
 #include <cmath>
 #include <sstream>
+#include <utility>
 
 #include "robodance/beat/multifeature.hpp"
 #include "robodance/error.hpp"
@@ -16,6 +17,7 @@ void require(bool ok, const char* field, const char* rule, T got) {
   throw Error("multifeature", s.str());
 }
 bool finite_pos(double v) { return std::isfinite(v) && v > 0.0; }
+bool non_negative(double v) { return std::isfinite(v) && v >= 0.0; }
 }  // namespace
 
 void MultifeatureConfig::validate() const {
@@ -54,6 +56,51 @@ void MultifeatureConfig::validate() const {
           tempo_tightness);
   require(std::isfinite(timing_tightness) && timing_tightness >= 0.0, "timing_tightness", "finite and >= 0",
           timing_tightness);
+
+  require(onset.flux_max_bands >= 0 && onset.flux_max_bands <= 8, "onset.flux_max_bands", "in 0..8",
+          onset.flux_max_bands);
+  require(finite_pos(onset.normalise_floor), "onset.normalise_floor", "positive", onset.normalise_floor);
+  require(finite_pos(onset.mean_window_s), "onset.mean_window_s", "positive", onset.mean_window_s);
+
+  require(tempo.harmonics >= 1 && tempo.harmonics <= 16, "tempo.harmonics", "in 1..16", tempo.harmonics);
+  require(finite_pos(tempo.max_lag_fraction) && tempo.max_lag_fraction <= 1.0, "tempo.max_lag_fraction", "in (0, 1]",
+          tempo.max_lag_fraction);
+  require(finite_pos(tempo.path_band_octaves), "tempo.path_band_octaves", "positive", tempo.path_band_octaves);
+  require(non_negative(tempo.observation_weight), "tempo.observation_weight", "finite and >= 0",
+          tempo.observation_weight);
+
+  // The beat decoder's backpointer is one signed byte per (frame, period).
+  require(non_negative(track.max_period_change) && track.max_period_change <= 0.5, "track.max_period_change",
+          "in [0, 0.5]", track.max_period_change);
+  require(track.refine_frames >= 0 && track.refine_frames <= 50, "track.refine_frames", "in 0..50",
+          track.refine_frames);
+  require(non_negative(track.silence_flux), "track.silence_flux", "finite and >= 0", track.silence_flux);
+  require(track.curve_intervals >= 2, "track.curve_intervals", ">= 2", track.curve_intervals);
+
+  // level_stats divides by the counts of even and odd beats.
+  require(level.min_beats >= 2, "level.min_beats", ">= 2", level.min_beats);
+  require(level.beat_accent_frames >= 0 && level.beat_accent_frames <= 50, "level.beat_accent_frames", "in 0..50",
+          level.beat_accent_frames);
+  require(level.between_accent_frames >= 0 && level.between_accent_frames <= 50, "level.between_accent_frames",
+          "in 0..50", level.between_accent_frames);
+  require(non_negative(level.onbeat_accent), "level.onbeat_accent", "finite and >= 0", level.onbeat_accent);
+  require(non_negative(level.onbeat_min) && level.onbeat_min <= 1.0, "level.onbeat_min", "in [0, 1]",
+          level.onbeat_min);
+  const std::pair<const char*, double> thresholds[] = {
+      {"level.swing_mid_min", level.swing_mid_min},     {"level.swing_ternary_min", level.swing_ternary_min},
+      {"level.swing_ratio", level.swing_ratio},         {"level.mid_double", level.mid_double},
+      {"level.bass_mid_min", level.bass_mid_min},       {"level.bass_low_mid", level.bass_low_mid},
+      {"level.bass_halve_min_bpm", level.bass_halve_min_bpm}, {"level.low_alt_min", level.low_alt_min},
+      {"level.mh_alt_min", level.mh_alt_min},           {"level.backbeat_halve_min_bpm", level.backbeat_halve_min_bpm},
+      {"level.backbeat_min", level.backbeat_min}};
+  for (const auto& [field, v] : thresholds) require(non_negative(v), field, "finite and >= 0", v);
+  require(level.max_moves >= 0 && level.max_moves <= 8, "level.max_moves", "in 0..8", level.max_moves);
+  require(non_negative(level.move_margin) && level.move_margin < 1.0, "level.move_margin", "in [0, 1)",
+          level.move_margin);
+
+  require(meter.min_beats >= 1, "meter.min_beats", ">= 1", meter.min_beats);
+  require(meter.accent_frames >= 0 && meter.accent_frames <= 50, "meter.accent_frames", "in 0..50",
+          meter.accent_frames);
 }
 
 }  // namespace robodance::beat

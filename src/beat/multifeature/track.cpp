@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "multifeature_detail.hpp"
+#include "detail.hpp"
 
 namespace robodance::beat {
 namespace {
@@ -16,21 +16,21 @@ double median(std::vector<double> v) {
   return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + long(mid)));
 }
 
-// No frame's summed flux reaches one log unit: nothing in the file rises
+// No frame's summed flux reaches `threshold` (one log unit by default): nothing in the file rises
 // above roughly -60 dB, so there is no onset to follow.
-bool is_silent(const OnsetFeatures& f) {
+bool is_silent(const OnsetFeatures& f, double threshold) {
   for (std::size_t t = 0; t < f.frames(); ++t)
-    if (f.low[t] + f.mid[t] + f.high[t] >= 1.0f) return false;
+    if (f.low[t] + f.mid[t] + f.high[t] >= threshold) return false;
   return true;
 }
-// Sub-frame beat position: the onset-function peak within +-2 frames,
+// Sub-frame beat position: the onset-function peak within +-radius frames,
 // refined by a parabola through it and its neighbours (a beat's timing is
 // finer than the 10 ms hop, and the tempo is measured from these).
-double refine(std::span<const float> odf, double frame) {
+double refine(std::span<const float> odf, double frame, int radius) {
   const long n = long(odf.size());
   const long c = std::lround(frame);
   long best = c;
-  for (long i = std::max(1L, c - 2); i <= std::min(n - 2, c + 2); ++i)
+  for (long i = std::max(1L, c - radius); i <= std::min(n - 2, c + radius); ++i)
     if (odf[std::size_t(i)] > odf[std::size_t(best)]) best = i;
   if (best < 1 || best > n - 2 || !(odf[std::size_t(best)] > 0.0f)) return frame;
   const double a = odf[std::size_t(best - 1)], b = odf[std::size_t(best)], d = odf[std::size_t(best + 1)];
@@ -44,7 +44,7 @@ Beats track_multifeature(const OnsetFeatures& f, Seconds duration_s, const Multi
   cfg.validate();
   Beats out;
   out.duration_s = duration_s;
-  if (is_silent(f)) {
+  if (is_silent(f, cfg.track.silence_flux)) {
     out.silent = true;
     return out;
   }
@@ -52,11 +52,11 @@ Beats track_multifeature(const OnsetFeatures& f, Seconds duration_s, const Multi
   TempoPath tempo = estimate_tempo_path(odf, cfg);
   if (tempo.period_frames.empty()) return out;
   std::vector<double> frames = decode_beats(odf, tempo, cfg);
-  // Metrical level: at most two moves, never back.
+  // Metrical level: at most cfg.level.max_moves moves, never back.
   double last_factor = 1.0;
-  for (int move = 0; move < 2; ++move) {
+  for (int move = 0; move < cfg.level.max_moves; ++move) {
     const detail::LevelStats st = detail::level_stats(f, odf, frames, cfg);
-    const double factor = detail::level_change(st, tempo.global_bpm);
+    const double factor = detail::level_change(st, tempo.global_bpm, cfg.level);
     if (factor == 1.0 || factor * last_factor == 1.0) break;
     if (factor == 1.5) {
       // A slower level lands on onsets trivially (it picks a subset), so the
@@ -66,7 +66,7 @@ Beats track_multifeature(const OnsetFeatures& f, Seconds duration_s, const Multi
         TempoPath t = estimate_tempo_path(odf, cfg, tempo.global_bpm * fac);
         std::vector<double> b = decode_beats(odf, t, cfg);
         const double on = detail::level_stats(f, odf, b, cfg).onbeat;
-        if (on > st.onbeat + 0.05) {
+        if (on > st.onbeat + cfg.level.move_margin) {
           tempo = std::move(t);
           frames = std::move(b);
           moved = true;
@@ -84,7 +84,7 @@ Beats track_multifeature(const OnsetFeatures& f, Seconds duration_s, const Multi
   const double fps = f.frame_rate_hz;
   std::vector<bool> kept(frames.size(), false);
   for (std::size_t k = 0; k < frames.size(); ++k) {
-    const double t = refine(odf, frames[k]) / fps - cfg.latency_s;
+    const double t = refine(odf, frames[k], cfg.track.refine_frames) / fps - cfg.latency_s;
     if (t >= 0.0 && t <= duration_s) out.times_s.push_back(t), kept[k] = true;
   }
   if (out.times_s.size() < 2) {
@@ -94,15 +94,16 @@ Beats track_multifeature(const OnsetFeatures& f, Seconds duration_s, const Multi
   std::vector<double> ibi;
   for (std::size_t k = 1; k < out.times_s.size(); ++k) ibi.push_back(out.times_s[k] - out.times_s[k - 1]);
   out.bpm = 60.0 / median(ibi);
-  // Local tempo at each beat: median of the (up to) five surrounding intervals,
-  // so one late beat does not show as a tempo change.
+  // Local tempo at each beat: median of the (up to) curve_intervals surrounding
+  // intervals, so one late beat does not show as a tempo change.
+  const std::size_t width = std::size_t(cfg.track.curve_intervals), before = (width + 1) / 2;
   for (std::size_t k = 0; k < out.times_s.size(); ++k) {
-    const std::size_t lo = k >= 3 ? k - 3 : 0, hi = std::min(ibi.size(), k + 2);
+    const std::size_t lo = k >= before ? k - before : 0, hi = std::min(ibi.size(), k + width - before);
     out.tempo_curve.push_back({out.times_s[k], 60.0 / median({ibi.begin() + long(lo), ibi.begin() + long(hi)})});
   }
-  const detail::MeterEstimate m = detail::estimate_meter(f, frames);
+  const detail::MeterEstimate m = detail::estimate_meter(f, frames, cfg.meter);
   out.meter = m.meter;
-  if (frames.size() >= 12) {
+  if (frames.size() >= std::size_t(cfg.meter.min_beats)) {
     std::size_t index = 0;  // into times_s
     for (std::size_t k = 0; k < frames.size(); ++k) {
       if (!kept[k]) continue;

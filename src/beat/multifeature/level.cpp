@@ -12,10 +12,11 @@
 //  - beats that fall on nothing every other time cut across the bar (a 3/4
 //    bar tracked in two): the level is 3/2 or 2/3 of the true one.
 // Halving is refused below ~60 BPM, where the slow level is a bar's half.
+// The thresholds are MultifeatureConfig::LevelRules.
 #include <algorithm>
 #include <cmath>
 
-#include "multifeature_detail.hpp"
+#include "detail.hpp"
 
 namespace robodance::beat::detail {
 namespace {
@@ -38,7 +39,8 @@ LevelStats level_stats(const OnsetFeatures& f, std::span<const float> odf, std::
                        const MultifeatureConfig& cfg) {
   LevelStats s;
   const std::size_t n = beats.size();
-  if (n < 8) return s;
+  const MultifeatureConfig::LevelRules& r = cfg.level;
+  if (n < std::size_t(r.min_beats)) return s;
   const std::vector<float> low = normalised(f.low, f.frame_rate_hz, cfg);
   std::vector<float> mh = normalised(f.mid, f.frame_rate_hz, cfg);
   const std::vector<float> high = normalised(f.high, f.frame_rate_hz, cfg);
@@ -46,11 +48,11 @@ LevelStats level_stats(const OnsetFeatures& f, std::span<const float> odf, std::
 
   double on = 0.0, mid = 0.0, tern = 0.0, bin = 0.0;
   std::vector<double> on_acc(n);
-  for (std::size_t k = 0; k < n; ++k) on_acc[k] = accent(odf, beats[k], 2), on += on_acc[k];
+  for (std::size_t k = 0; k < n; ++k) on_acc[k] = accent(odf, beats[k], r.beat_accent_frames), on += on_acc[k];
   on /= double(n);
   for (std::size_t k = 0; k + 1 < n; ++k) {
     const double a = beats[k], d = beats[k + 1] - beats[k];
-    auto at = [&](double frac) { return accent(odf, a + frac * d, 1); };
+    auto at = [&](double frac) { return accent(odf, a + frac * d, r.between_accent_frames); };
     mid += at(0.5);
     tern += 0.5 * std::max(at(1.0 / 3) + at(5.0 / 6), at(1.0 / 6) + at(2.0 / 3));
     bin += 0.5 * (at(0.25) + at(0.75));
@@ -60,21 +62,21 @@ LevelStats level_stats(const OnsetFeatures& f, std::span<const float> odf, std::
   s.ternary = tern / gaps / std::max(on, 1e-9);
   s.binary = bin / gaps / std::max(on, 1e-9);
   std::size_t hits = 0;
-  for (double a : on_acc) hits += a > 0.25 * on;
+  for (double a : on_acc) hits += a > r.onbeat_accent * on;
   s.onbeat = double(hits) / double(n);
 
   double low_even = 0.0, low_odd = 0.0, mh_even = 0.0, mh_odd = 0.0, mh_on = 0.0, mh_between = 0.0, low_on = 0.0, low_between = 0.0;
   double phase[4] = {0, 0, 0, 0};
   int count[4] = {0, 0, 0, 0};
   for (std::size_t k = 0; k < n; ++k) {
-    const double l = accent(low, beats[k], 2);
+    const double l = accent(low, beats[k], r.beat_accent_frames);
     (k % 2 ? low_odd : low_even) += l;
     low_on += l;
-    if (k + 1 < n) low_between += accent(low, 0.5 * (beats[k] + beats[k + 1]), 1);
-    const double m = accent(mh, beats[k], 2);
+    if (k + 1 < n) low_between += accent(low, 0.5 * (beats[k] + beats[k + 1]), r.between_accent_frames);
+    const double m = accent(mh, beats[k], r.beat_accent_frames);
     (k % 2 ? mh_odd : mh_even) += m;
     mh_on += m;
-    if (k + 1 < n) mh_between += accent(mh, 0.5 * (beats[k] + beats[k + 1]), 1);
+    if (k + 1 < n) mh_between += accent(mh, 0.5 * (beats[k] + beats[k + 1]), r.between_accent_frames);
     phase[k % 4] += m;
     ++count[k % 4];
   }
@@ -89,16 +91,17 @@ LevelStats level_stats(const OnsetFeatures& f, std::span<const float> odf, std::
   return s;
 }
 
-double level_change(const LevelStats& s, Bpm bpm) {
+double level_change(const LevelStats& s, Bpm bpm, const MultifeatureConfig::LevelRules& r) {
   // Every other beat on nothing: the level cuts across the bar (two beats for
   // three, or three for two); the caller tries both.
-  if (s.onbeat < 0.65) return 1.5;
-  if (s.mid > 0.6 && s.ternary > 0.12 && s.ternary > 1.5 * s.binary) return 2.0;  // swing
+  if (s.onbeat < r.onbeat_min) return 1.5;
+  if (s.mid > r.swing_mid_min && s.ternary > r.swing_ternary_min && s.ternary > r.swing_ratio * s.binary)
+    return 2.0;  // swing
   // Half-way points as strong as the beats, or as bass-heavy: they are beats.
-  if (s.mid >= 0.9 || (s.mid >= 0.4 && s.low_mid >= 1.1)) return 2.0;
+  if (s.mid >= r.mid_double || (s.mid >= r.bass_mid_min && s.low_mid >= r.bass_low_mid)) return 2.0;
   // Bass on every other beat, the others not carrying a backbeat instead.
-  if (bpm / 2.0 >= 55.0 && s.low_alt >= 1.6 && s.mh_alt >= 0.8) return 0.5;
-  if (bpm / 2.0 >= 60.0 && s.backbeat >= 1.9) return 0.5;
+  if (bpm / 2.0 >= r.bass_halve_min_bpm && s.low_alt >= r.low_alt_min && s.mh_alt >= r.mh_alt_min) return 0.5;
+  if (bpm / 2.0 >= r.backbeat_halve_min_bpm && s.backbeat >= r.backbeat_min) return 0.5;
   return 1.0;
 }
 

@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "multifeature_detail.hpp"
+#include "detail.hpp"
 
 namespace robodance::beat::detail {
 namespace {
@@ -30,10 +30,11 @@ std::pair<double, int> phase_contrast(const std::vector<double>& a, int m) {
 }
 }  // namespace
 
-MeterEstimate estimate_meter(const OnsetFeatures& f, std::span<const double> beat_frames) {
+MeterEstimate estimate_meter(const OnsetFeatures& f, std::span<const double> beat_frames,
+                             const MultifeatureConfig::MeterRules& rules) {
   MeterEstimate m;
-  if (beat_frames.size() < 12 || f.frames() == 0) return m;
-  // Accent: the strongest low-band flux within +-2 frames of each beat,
+  if (beat_frames.size() < std::size_t(rules.min_beats) || f.frames() == 0) return m;
+  // Accent: the strongest low-band flux within +-accent_frames of each beat,
   // relative to the file's mean (so loudness does not matter).
   std::vector<double> a;
   a.reserve(beat_frames.size());
@@ -43,7 +44,7 @@ MeterEstimate estimate_meter(const OnsetFeatures& f, std::span<const double> bea
   for (double bf : beat_frames) {
     const long c = std::lround(bf);
     double mx = 0.0;
-    for (long i = std::max(0L, c - 2); i <= std::min(long(f.frames()) - 1, c + 2); ++i) mx = std::max(mx, double(f.low[i]));
+    for (long i = std::max(0L, c - rules.accent_frames); i <= std::min(long(f.frames()) - 1, c + rules.accent_frames); ++i) mx = std::max(mx, double(f.low[i]));
     a.push_back(mx / mean);
   }
   const auto [c3, p3] = phase_contrast(a, 3);

@@ -41,7 +41,13 @@ void DaviesConfig::validate() const {
   if (change_frames < 1) bad("change_frames", ">= 1", change_frames);
   if (!(change_drop > 0.0 && change_drop <= 1.0)) bad("change_drop", "in (0, 1]", change_drop);
   if (!(change_support >= 0.0 && change_support <= 1.0)) bad("change_support", "in [0, 1]", change_support);
+  if (!(consistency_sigmas >= 0.0) || !std::isfinite(consistency_sigmas))
+    bad("consistency_sigmas", "finite and >= 0", consistency_sigmas);
+  if (!(change_sigmas >= 0.0) || !std::isfinite(change_sigmas)) bad("change_sigmas", "finite and >= 0", change_sigmas);
   if (!(phase_sigma > 0.0)) bad("phase_sigma", "> 0", phase_sigma);
+  if (!(phase_prior_periods >= 0.0) || !std::isfinite(phase_prior_periods))
+    bad("phase_prior_periods", "finite and >= 0", phase_prior_periods);
+  if (meter_peak_lags < 0 || meter_peak_lags > 16) bad("meter_peak_lags", "in 0..16", meter_peak_lags);
   if (!(alignment_half_life_s > 0.0)) bad("alignment_half_life_s", "> 0", alignment_half_life_s);
   if (!(min_beat_gap >= 0.0 && min_beat_gap < 1.0)) bad("min_beat_gap", "in [0, 1)", min_beat_gap);
   if (!(silence_odf >= 0.0f)) bad("silence_odf", ">= 0", silence_odf);
@@ -141,7 +147,7 @@ struct DaviesTracker::Impl {
     general_history.back() = period;
     history_size = std::min(history_size + 1, static_cast<int>(general_history.size()));
   }
-  // The last `frames` general periods agree within +-sigma (each read as
+  // The last `frames` general periods agree, within consistency_sigmas (each read as
   // `change_level` does when `folded`).
   bool general_consistent(int frames, bool folded = false) const {
     if (history_size < frames) return false;
@@ -151,13 +157,13 @@ struct DaviesTracker::Impl {
       lo = std::min(lo, p);
       hi = std::max(hi, p);
     }
-    return hi - lo <= 2.0 * sigma;
+    return hi - lo <= cfg.consistency_sigmas * sigma;
   }
-  // ... and all differ from the context period by more than 2 sigma.
+  // ... and all differ from the context period by more than change_sigmas.
   bool general_disagrees_with_context(int frames) const {
     if (history_size < frames) return false;
     return std::all_of(general_history.end() - frames, general_history.end(),
-                       [&](double p) { return std::abs(change_level(p) - context_period) > 2.0 * sigma; });
+                       [&](double p) { return std::abs(change_level(p) - context_period) > cfg.change_sigmas * sigma; });
   }
   static double value_at(std::span<const float> x, double position) {
     const int i = static_cast<int>(std::floor(position));
@@ -203,7 +209,7 @@ struct DaviesTracker::Impl {
       if (c >= min_lag && c <= max_lag &&
           std::abs(std::log(c / context_period)) < std::abs(std::log(best / context_period)))
         best = c;
-    if (best > p && std::abs(best - context_period) > 2.0 * sigma && halves_valid &&
+    if (best > p && std::abs(best - context_period) > cfg.change_sigmas * sigma && halves_valid &&
         std::abs(subdivision(newer_acf, best) - context_subdivision) >=
             std::abs(subdivision(newer_acf, p) - context_subdivision))
       return p;
@@ -218,7 +224,7 @@ struct DaviesTracker::Impl {
     const double newer = raw > 0.0 ? change_level(raw) : 0.0;
     const double old_newer = value_at(newer_comb, context_period);
     const double old_older = value_at(older_comb, context_period);
-    if (newer > 0.0 && std::abs(newer - context_period) > 2.0 * sigma &&
+    if (newer > 0.0 && std::abs(newer - context_period) > cfg.change_sigmas * sigma &&
         value_at(newer_acf, newer) >= cfg.change_support && value_at(newer_comb, newer) > old_newer &&
         old_newer < cfg.change_drop * old_older)
       return newer;
@@ -231,7 +237,7 @@ struct DaviesTracker::Impl {
     context_period = period;
     votes3 = votes4 = 0;
     seeded_now = true;
-    (meter_from_acf(std::span(acf).first(n), period) == 3 ? votes3 : votes4)++;
+    (meter_from_acf(std::span(acf).first(n), period, cfg.meter_peak_lags) == 3 ? votes3 : votes4)++;
   }
 
   // Comb filter bank argmax over the candidate lags, interpolated; returns
@@ -312,7 +318,7 @@ struct DaviesTracker::Impl {
       comb_filter_bank(acf_n, current_meter(), gaussian, comb);
       const double p = pick_period(share);
       if (p > 0.0) context_period = p;
-      (meter_from_acf(acf_n, context_period) == 3 ? votes3 : votes4)++;
+      (meter_from_acf(acf_n, context_period, cfg.meter_peak_lags) == 3 ? votes3 : votes4)++;
       period = context_period;
       a.meter = current_meter();
     }
@@ -333,7 +339,7 @@ struct DaviesTracker::Impl {
     // a prior of 0.125 period around it kept the phase wrong for several
     // analyses after a change.
     const bool prior = !seeded_now && state == TrackerState::context && last_beat != kNoBeat &&
-                       double(newest) - last_beat < 2.0 * period;
+                       double(newest) - last_beat < cfg.phase_prior_periods * period;
     if (prior) {
       const double predicted = std::fmod(double(newest) - last_beat, period);
       const double width = cfg.phase_sigma * period;

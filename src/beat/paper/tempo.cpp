@@ -104,24 +104,26 @@ double quadratic_peak_position(std::span<const float> x, int i) {
 }
 
 namespace {
-// Largest ACF value within +-2 lags of `lag` (the period is fractional and the
+// Largest ACF value within +-radius lags of `lag` (the period is fractional and the
 // peaks of a real onset function are a few samples wide); 0 beyond the ACF.
-double acf_near(std::span<const float> acf, double lag) {
+double acf_near(std::span<const float> acf, double lag, int radius) {
   const int centre = static_cast<int>(std::lround(lag));
   double best = 0.0;
-  for (int l = centre - 2; l <= centre + 2; ++l)
+  for (int l = centre - radius; l <= centre + radius; ++l)
     if (l >= 0 && l < static_cast<int>(acf.size())) best = std::max(best, double(acf[l]));
   return best;
 }
 }  // namespace
 
-int meter_from_acf(std::span<const float> acf, double beat_period) {
+int meter_from_acf(std::span<const float> acf, double beat_period, int peak_lags) {
   if (!(beat_period > 0.0)) throw Error("meter_from_acf", "beat period must be > 0, got " + std::to_string(beat_period));
+  if (peak_lags < 0) throw Error("meter_from_acf", "peak lags must be >= 0, got " + std::to_string(peak_lags));
   // Bars of 3 repeat at 3 and 6 periods, bars of 4 at 4 (and 2, half a bar).
   // When 6 periods do not fit, compare 3 against 4 alone.
-  const bool six_fits = 6.0 * beat_period + 2.0 < double(acf.size());
-  const double three = acf_near(acf, 3.0 * beat_period) + (six_fits ? acf_near(acf, 6.0 * beat_period) : 0.0);
-  const double four = acf_near(acf, 4.0 * beat_period) + (six_fits ? acf_near(acf, 2.0 * beat_period) : 0.0);
+  const bool six_fits = 6.0 * beat_period + peak_lags < double(acf.size());
+  auto near = [&](double multiple) { return acf_near(acf, multiple * beat_period, peak_lags); };
+  const double three = near(3.0) + (six_fits ? near(6.0) : 0.0);
+  const double four = near(4.0) + (six_fits ? near(2.0) : 0.0);
   return three > four ? 3 : 4;
 }
 

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <complex>
 
-#include "log_filterbank.hpp"
+#include "../log_filterbank.hpp"
 #include "robodance/beat/multifeature.hpp"
 #include "robodance/beat/stft.hpp"
 #include "robodance/error.hpp"
@@ -99,8 +99,8 @@ struct MultifeatureOnset::Impl {
         // SuperFlux: compare with the max of the neighbouring bands, so a
         // gliding partial (vibrato) does not look like a new onset.
         float ref = old[b];
-        if (b > 0) ref = std::max(ref, old[b - 1]);
-        if (b + 1 < bands) ref = std::max(ref, old[b + 1]);
+        const int r = cfg.onset.flux_max_bands;
+        for (int j = std::max(0, b - r); j <= std::min(bands - 1, b + r); ++j) ref = std::max(ref, old[j]);
         const float d = cur[b] - ref;
         if (d > 0.0f) flux[region_of_band[b]] += d;
       }

@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <limits>
 
-#include "multifeature_detail.hpp"
+#include "detail.hpp"
 #include "robodance/error.hpp"
 
 namespace robodance::beat {
@@ -63,7 +63,7 @@ std::vector<double> decode_beats(std::span<const float> odf, const TempoPath& te
       if (std::size_t(p) <= t) {
         const std::size_t u = t - std::size_t(p);
         const double* prev = &score[(u % ring) * max_w];
-        const int max_d = int(0.08 * p) + 1;
+        const int max_d = int(cfg.track.max_period_change * p) + 1;
         const int q_lo = std::max<int>(plo[u], p - max_d), q_hi = std::min<int>(plo[u] + width[u] - 1, p + max_d);
         for (int q = q_lo; q <= q_hi; ++q) {
           const double dq = logp[p] - logp[q];

@@ -27,7 +27,8 @@ struct LiveDancer::Impl {
   LiveDanceConfig cfg;
   BandLearner learner;
   std::vector<std::optional<learn::QTable>> tables;
-  robot::PathMemo memo;
+  robot::PathMemo memo;  // answers for cfg.learning.command.collision
+  const robot::CommandConfig& gate() const { return cfg.learning.command; }
   int state = 0;             // pose the arms are at (Q-learning state)
   Seconds deadline_s = 0.0;  // of the last move started
   int moves = 0;
@@ -36,7 +37,7 @@ struct LiveDancer::Impl {
   std::vector<int> order;    // scratch: actions by Q
 
   Impl(robot::Backend& b, robot::PoseSet p, LiveDanceConfig c, BandLearner l)
-      : backend(b), poses(std::move(p)), cfg((c.validate(), c)), learner(std::move(l)), memo(b.model()) {
+      : backend(b), poses(std::move(p)), cfg((c.validate(), c)), learner(std::move(l)), memo(b.model(), cfg.learning.command.collision) {
     if (poses.size() < 2) throw Error("live dance", "need at least 2 poses");
     tables.resize(std::size_t(cfg.bands.count()));
     queued.assign(tables.size(), 0);
@@ -213,7 +214,7 @@ std::optional<LiveMove> LiveDancer::on_beat(const LiveBeat& beat, const std::vec
     const robot::JointVector here = d.backend.observe();
     try {
       const robot::MoveCommand hold =
-          robot::make_move_command(d.backend.model(), here, here, d.deadline_s, start_s - d.deadline_s, {}, d.memo);
+          robot::make_move_command(d.backend.model(), here, here, d.deadline_s, start_s - d.deadline_s, d.gate(), d.memo);
       hold_trace = d.backend.execute(hold).trace;
       d.deadline_s = start_s;
     } catch (const Error& e) {
@@ -232,14 +233,15 @@ std::optional<LiveMove> LiveDancer::on_beat(const LiveBeat& beat, const std::vec
   // one is planned. One that cannot arrive is tried only when none can.
   const Seconds usable_s = duration_s - d.cfg.move_margin_s;
   std::stable_partition(d.order.begin(), d.order.end(), [&](int a) {
-    return usable_s > 0.0 && robot::fits_in(d.backend.model(), from, d.poses.poses[std::size_t(a)].q, usable_s, {});
+    return usable_s > 0.0 && robot::fits_in(d.backend.model(), from, d.poses.poses[std::size_t(a)].q, usable_s, d.gate());
   });
   for (int a : d.order) {
     if (a == s) continue;
     robot::MoveCommand cmd;
     try {
-      cmd = robot::make_move_command(d.backend.model(), from, d.poses.poses[std::size_t(a)].q, start_s, duration_s, {},
-                                     d.memo);
+      // The same gate the tables were learned behind: the user's margins.
+      cmd = robot::make_move_command(d.backend.model(), from, d.poses.poses[std::size_t(a)].q, start_s, duration_s,
+                                     d.gate(), d.memo);
     } catch (const Error&) {
       continue;  // the gate refuses this path from here: the next best pose
     }

@@ -560,3 +560,49 @@ TEST(LiveDance, ANewBandIsLearnedInTheBackgroundWhileTheDanceGoesOn) {
 
 }  // namespace
 }  // namespace robodance::dance
+
+namespace robodance::dance {
+namespace {
+
+// The live dancer checks its moves behind the gate the tables were learned
+// behind: a collision margin the user set refuses a path live as it does
+// in learning (it used to check live moves against the default margins).
+TEST(LiveDance, TheUsersSafetyMarginsHoldLiveAsInLearning) {
+  LiveDanceConfig cfg = quick_dance();
+  cfg.learning.command.collision.margin_m = 0.12;
+  const robot::Model model = robot::baxter();
+  const robot::PoseSet poses = robot::baxter_poses();
+  // The margin must matter: some pose pairs pass the default gate and not this one.
+  auto refused = [&](const robot::JointVector& from, const robot::JointVector& to, const robot::CommandConfig& c) {
+    try {
+      robot::make_move_command(model, from, to, 0.0, 3.0, c);
+      return false;
+    } catch (const Error&) {
+      return true;
+    }
+  };
+  int only_by_margin = 0;
+  for (const auto& a : poses.poses)
+    for (const auto& b : poses.poses)
+      if (&a != &b && !refused(a.q, b.q, {}) && refused(a.q, b.q, cfg.learning.command)) ++only_by_margin;
+  ASSERT_GT(only_by_margin, 10) << "the test's margin refuses nothing the default does not";
+
+  robot::KinematicBackend robot(model);
+  LiveDancer dancer(robot, poses, cfg);
+  LiveSession session;
+  Recorder rec;
+  session.add_listener(&rec);
+  session.set_dancer(&dancer);
+  const audio::SynthTrack track = audio::synth_track({.bpm = 80, .duration_s = 40, .seed = 3});
+  push_track(track, session, 0, track.samples.size());
+  session.finish();
+  ASSERT_GE(rec.moves.size(), 5u);
+  for (const LiveMove& m : rec.moves) {
+    ASSERT_FALSE(m.trace.empty());
+    EXPECT_FALSE(refused(m.trace.front().q, poses.poses[std::size_t(m.to)].q, cfg.learning.command))
+        << "move " << m.index << " " << m.from_pose << " -> " << m.to_pose << " passed only the default gate";
+  }
+}
+
+}  // namespace
+}  // namespace robodance::dance

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Render the beat-annotated MIDI corpus (/work/shared/corpus/midi) to augmented audio
+"""Render the beat-annotated MIDI corpus (../shared/corpus/midi) to augmented audio
 for training the beat-tracking network.
 
 Output: OUT/{train,valid}/NAME.wav (44.1 kHz mono 16-bit), NAME.beats, NAME.downbeats
@@ -7,7 +7,7 @@ Output: OUT/{train,valid}/NAME.wav (44.1 kHz mono 16-bit), NAME.beats, NAME.down
 the file name; re-runnable (existing .wav files are skipped).
 
 Runs with Debian's /usr/bin/python3 (python3-mido, python3-numpy) plus the command-line
-tools fluidsynth, sox and ffmpeg. See /work/shared/corpus/midi/README.md for the data.
+tools fluidsynth, sox and ffmpeg. See ../shared/corpus/midi/README.md for the data.
 """
 import argparse, csv, hashlib, os, shutil, subprocess, sys, tempfile, time, wave
 from multiprocessing import Pool

@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
-# Rebuilds the shipped beat network, data/beat_tcn.rdnn, from data anyone can
-# get: the MIDI corpora (Groove MIDI Dataset, POP909, OpenMSX, Freedoom; see
-# README "Learned beat model") rendered with Debian's FluidSynth soundfonts.
+# Rebuilds the shipped beat networks, data/beat_tcn.rdnn (offline) and
+# data/beat_tcn_causal.rdnn (live), from data anyone can get: the MIDI
+# corpora (Groove MIDI Dataset, POP909, OpenMSX, Freedoom; see README
+# "Learned beat model") rendered with Debian's FluidSynth soundfonts.
 #
 #   train/train_beat_model.sh [MIDI_DIR] [WORK_DIR] [-- train_beat_model.py options]
 #
 # Fixed seeds throughout. On the 2-core development machine: rendering
-# ~25 min, features ~1 min, training as long as --minutes says (default 40).
+# 10 min (7.7 h of audio, 2.8 GB in WORK_DIR), features 16 s, then both
+# networks train side by side, one core each, for --minutes (default 38).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 midi=${1:-../shared/corpus/midi}
@@ -35,4 +37,10 @@ mkdir -p "$work"
 for split in train valid; do
   find "$work/$split" -name '*.wav' -print0 | xargs -0 -n 64 build/release/robodance_features "$work/$split"
 done
-/usr/bin/python3 train/train_beat_model.py --data "$work" --out data/beat_tcn.rdnn "$@"
+/usr/bin/python3 train/train_beat_model.py --data "$work" --out data/beat_tcn.rdnn "$@" > "$work/train_offline.log" 2>&1 &
+offline=$!
+/usr/bin/python3 train/train_beat_model.py --data "$work" --out data/beat_tcn_causal.rdnn --causal "$@" \
+  > "$work/train_causal.log" 2>&1 &
+causal=$!
+wait $offline && wait $causal || { echo "train_beat_model: training failed, see $work/train_*.log" >&2; exit 1; }
+tail -n 1 "$work/train_offline.log" "$work/train_causal.log"

@@ -12,46 +12,19 @@
 
 #include "robodance/audio/decoder.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/atomic_file.hpp"
 
 namespace robodance::audio {
 namespace {
 namespace fs = std::filesystem;
 
-// Removes the temp file unless the rename has taken it.
-struct TempFile {
-  std::string path;
+// Closes the descriptor however write_wav ends.
+struct Fd {
   int fd = -1;
-  bool kept = false;
-  ~TempFile() {
+  ~Fd() {
     if (fd >= 0) ::close(fd);
-    if (!kept && !path.empty()) ::unlink(path.c_str());
   }
 };
-
-// "<dir>/.<name>.tmp-<pid>-<n>", created with O_EXCL (never someone else's
-// file) and mode 0666 less the umask, the mode a plain fopen would give.
-TempFile make_temp_beside(const std::string& path) {
-  static std::atomic<unsigned> counter{0};
-  const fs::path target(path);
-  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  TempFile t;
-  for (int attempt = 0; attempt < 100; ++attempt) {
-    // Appended piecewise: `"." + string` trips GCC 12's false -Wrestrict.
-    std::string name(".");
-    name += target.filename().string();
-    name += ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1));
-    t.path = (dir / name).string();
-    t.fd = ::open(t.path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-    if (t.fd >= 0) return t;
-    if (errno != EEXIST) {
-      const int e = errno;
-      t.path.clear();
-      throw Error(path, "cannot write in " + dir.string() + " (" + std::strerror(e) + ")");
-    }
-  }
-  t.path.clear();
-  throw Error(path, "cannot make a temp file in " + dir.string());
-}
 }  // namespace
 
 void write_wav(const std::string& path, std::span<const float> interleaved, int sample_rate, int channels,
@@ -67,9 +40,10 @@ void write_wav(const std::string& path, std::span<const float> interleaved, int 
       if (!std::isfinite(interleaved[i]))
         throw Error(path, "NaN or infinite sample " + std::to_string(i) + " cannot be stored as 16-bit PCM");
   }
-  if (fs::is_directory(path)) throw Error(path, "is a directory");
-
-  TempFile tmp = make_temp_beside(path);
+  // A temp file renamed over a regular target; a device or pipe is written in place.
+  util::AtomicFile file(path);
+  Fd tmp{::open(file.temp_path().c_str(), O_WRONLY | O_TRUNC | O_CLOEXEC)};
+  if (tmp.fd < 0) throw Error(path, std::string("cannot open for writing (") + std::strerror(errno) + ")");
   SF_INFO info{};
   info.samplerate = sample_rate;
   info.channels = channels;
@@ -85,10 +59,8 @@ void write_wav(const std::string& path, std::span<const float> interleaved, int 
   if (written != frames) throw Error(path, "write failed (" + write_err + ")");
   if (close_err != 0) throw Error(path, std::string("write failed (") + sf_error_number(close_err) + ")");
   // On disk before the rename, so a crash leaves the old file or the new one.
-  if (::fsync(tmp.fd) != 0) throw Error(path, std::string("write failed (") + std::strerror(errno) + ")");
-  if (std::rename(tmp.path.c_str(), path.c_str()) != 0)
-    throw Error(path, std::string("cannot replace (") + std::strerror(errno) + ")");
-  tmp.kept = true;
+  if (!file.direct() && ::fsync(tmp.fd) != 0) throw Error(path, std::string("write failed (") + std::strerror(errno) + ")");
+  file.commit();
 }
 
 }  // namespace robodance::audio

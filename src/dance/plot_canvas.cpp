@@ -14,6 +14,7 @@
 #include <system_error>
 
 #include "robodance/error.hpp"
+#include "robodance/util/atomic_file.hpp"
 
 namespace robodance::dance::plot {
 namespace {
@@ -189,24 +190,16 @@ void Canvas::save_png(const std::string& path) const {
   if (fs::is_directory(path, ec)) throw Error(path, "is a directory");
   const fs::path folder = fs::path(path).parent_path();
   if (!folder.empty() && !fs::is_directory(folder, ec)) throw Error(path, "folder " + folder.string() + " does not exist");
-  static std::atomic<unsigned> counter{0};
-  const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
-  std::FILE* file = std::fopen(tmp.c_str(), "wb");
+  util::AtomicFile out(path);  // a device or pipe is written in place, a regular file replaced whole
+  std::FILE* file = std::fopen(out.temp_path().c_str(), "wb");
   if (!file) throw Error(path, std::string("cannot write (") + std::strerror(errno) + ")");
   cairo_surface_flush(surface_);
   const cairo_status_t status = cairo_surface_write_to_png_stream(surface_, write_to_file, file);
   const bool closed = std::fclose(file) == 0;
-  if (status != CAIRO_STATUS_SUCCESS || !closed) {
-    fs::remove(tmp, ec);
+  if (status != CAIRO_STATUS_SUCCESS || !closed)
     throw Error(path, std::string("cannot write the PNG (") +
                           (status != CAIRO_STATUS_SUCCESS ? cairo_status_to_string(status) : "close failed") + ")");
-  }
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw Error(path, "cannot replace the file (" + ec.message() + ")");
-  }
+  out.commit();
 }
 
 void check_size(const std::string& path, int width_px, int height_px) {

@@ -28,15 +28,53 @@ mode_t process_umask() {
 }
 }  // namespace
 
+namespace {
+// Names whose file is whatever a descriptor of this process is: a shell's
+// `> out.txt` must keep its inode (a rename would write to an unlinked file).
+bool names_a_descriptor(const fs::path& p) {
+  const std::string s = p.lexically_normal().string();
+  return s == "/dev/stdout" || s == "/dev/stderr" || s.rfind("/dev/fd/", 0) == 0 || s.rfind("/proc/self/fd/", 0) == 0;
+}
+
+// The final target of a chain of symbolic links (the path itself when it is none).
+fs::path follow_links(fs::path p) {
+  for (int hops = 0; hops < 40; ++hops) {
+    std::error_code ec;
+    if (!fs::is_symlink(fs::symlink_status(p, ec))) return p;
+    const fs::path to = fs::read_symlink(p, ec);
+    if (ec) return p;
+    p = to.is_absolute() ? to : p.parent_path() / to;
+  }
+  throw Error(p.string(), "too many levels of symbolic links");
+}
+}  // namespace
+
 AtomicFile::AtomicFile(fs::path target) : target_(std::move(target)) {
-  if (fs::is_directory(target_)) throw Error(target_.string(), "is a directory");
-  fs::path dir = target_.parent_path();
+  if (target_ == "-") {
+    target_ = "/dev/stdout";
+    temp_ = replace_ = target_;
+    direct_ = true;
+    return;
+  }
+  struct stat st {};
+  const bool exists = ::stat(target_.c_str(), &st) == 0;  // follows links
+  if (exists && S_ISDIR(st.st_mode)) throw Error(target_.string(), "is a directory");
+  if ((exists && !S_ISREG(st.st_mode)) || names_a_descriptor(target_)) {
+    temp_ = replace_ = target_;
+    direct_ = true;
+    return;
+  }
+  replace_ = follow_links(target_);
+  fs::path dir = replace_.parent_path();
   if (dir.empty()) dir = ".";
-  if (!fs::is_directory(dir)) throw Error(target_.string(), "cannot write here (no such directory " + dir.string() + ")");
-  // mkstemp gives a unique name, so two writers never share a temp file.
-  std::string tmpl = (dir / ("." + target_.filename().string() + ".tmp-XXXXXX")).string();
+  // mkstemp gives a unique name, so two writers never share a temp file;
+  // its errno says why a folder will not do (missing, not a folder, read-only).
+  std::string name(".");  // appended piecewise: `"." + string` trips GCC 12's false -Wrestrict
+  name += replace_.filename().string();
+  name += ".tmp-XXXXXX";
+  std::string tmpl = (dir / name).string();
   const int fd = mkstemp(tmpl.data());
-  if (fd < 0) throw Error(target_.string(), std::string("cannot write here (") + std::strerror(errno) + ")");
+  if (fd < 0) throw Error(target_.string(), "cannot write in " + dir.string() + " (" + std::strerror(errno) + ")");
   // mkstemp makes the file 0600; the user's file gets the usual 0666 & ~umask.
   ::fchmod(fd, 0666 & ~process_umask());
   ::close(fd);
@@ -44,15 +82,19 @@ AtomicFile::AtomicFile(fs::path target) : target_(std::move(target)) {
 }
 
 AtomicFile::~AtomicFile() {
-  if (!committed_) {
+  if (!committed_ && !direct_) {
     std::error_code ec;
     fs::remove(temp_, ec);
   }
 }
 
 void AtomicFile::commit() {
+  if (direct_) {
+    committed_ = true;
+    return;
+  }
   std::error_code ec;
-  fs::rename(temp_, target_, ec);
+  fs::rename(temp_, replace_, ec);
   if (ec) throw Error(target_.string(), "cannot replace the file (" + ec.message() + ")");
   committed_ = true;
 }
@@ -61,9 +103,10 @@ void write_text_atomic(const fs::path& path, std::string_view content) {
   AtomicFile file(path);
   {
     std::ofstream out(file.temp_path(), std::ios::binary | std::ios::trunc);
+    if (!out) throw Error(path.string(), std::string("cannot open for writing (") + std::strerror(errno) + ")");
     out.write(content.data(), std::streamsize(content.size()));
     out.flush();
-    if (!out) throw Error(path.string(), "write failed (disk full?)");
+    if (!out) throw Error(path.string(), std::string("write failed (") + std::strerror(errno) + ")");
   }
   file.commit();
 }

@@ -1,5 +1,9 @@
 // End-to-end tests of the robodance command: music in, beats and a dance out,
 // and every kind of bad input answered with one line and a non-zero status.
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -68,7 +72,7 @@ TEST_F(Cli, UnknownSubcommandIsAUsageError) {
 }
 
 TEST_F(Cli, BeatsOfTheExampleTrackMatchTheTruth) {
-  for (const char* method : {"multifeature", "paper"}) {
+  for (const char* method : {"multifeature", "paper", "learned", "learned --realtime", "paper --realtime"}) {
     auto r = run_command(kCli + " beats " + q(wav_) + " --method " + method);
     ASSERT_EQ(r.status, 0) << method << ": " << r.err;
     const auto est = parse_times(r.out);
@@ -131,6 +135,34 @@ TEST_F(Cli, BadFilesGetOneLineNamingTheFile) {
       if (line.rfind("robodance:", 0) == 0) ++ours;
     EXPECT_EQ(ours, 1) << r.err;
   }
+}
+
+// Outputs that are not regular files are written, never replaced: as root a
+// rename over a device node would destroy it. Nodes are made in a temp folder.
+TEST_F(Cli, OutputsThatAreNotRegularFilesAreWrittenInPlace) {
+  TempDir d;
+  auto r = run_command(kCli + " beats " + q(wav_) + " --method paper -o -");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_GT(parse_times(r.out).size(), 20u);
+  const std::string link = d.file("link.txt"), real = d.file("real.txt");
+  std::ofstream(real) << "old";
+  std::filesystem::create_symlink(real, link);
+  r = run_command(kCli + " beats " + q(wav_) + " --method paper -o " + q(link));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::is_symlink(std::filesystem::symlink_status(link)));
+  EXPECT_GT(std::filesystem::file_size(real), 100u);
+  if (::geteuid() != 0) GTEST_SKIP() << "mknod needs root";
+  const std::string null = d.file("null"), full = d.file("full");
+  ASSERT_EQ(::mknod(null.c_str(), S_IFCHR | 0666, makedev(1, 3)), 0);
+  ASSERT_EQ(::mknod(full.c_str(), S_IFCHR | 0666, makedev(1, 7)), 0);
+  r = run_command(kCli + " beats " + q(wav_) + " --method paper -o " + q(null));
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::is_character_file(null));
+  r = run_command(kCli + " beats " + q(wav_) + " --method paper --format json -o " + q(full));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find(full + ": write failed (No space left on device)"), std::string::npos) << r.err;
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_TRUE(std::filesystem::is_character_file(full));
 }
 
 TEST_F(Cli, OneBadFileDoesNotStopTheOthers) {
@@ -348,31 +380,33 @@ namespace {
 
 // The live path end to end: a WAV on standard input, beats out as JSON lines.
 TEST_F(Cli, LiveFromStandardInputPrintsBeatsAsJsonLines) {
-  TempDir d;
-  // In a subshell: run_command gives the command </dev/null, the inner redirect wins.
-  auto r = run_command("(" + kCli + " live --input - --format json < " + q(wav_) + ")");
-  ASSERT_EQ(r.status, 0) << r.err;
-  std::vector<double> beats;
-  double bpm = 0;
-  std::istringstream lines(r.out);
-  for (std::string line; std::getline(lines, line);) {
-    const auto j = nlohmann::json::parse(line);
-    if (j.contains("beat")) {
-      beats.push_back(j.at("beat").get<double>());
-      bpm = j.at("bpm").get<double>();
-      EXPECT_TRUE(j.contains("confidence"));
+  for (const char* method : {"paper", "learned"}) {
+    // In a subshell: run_command gives the command </dev/null, the inner redirect wins.
+    auto r = run_command("(" + kCli + " live --input - --format json --method " + method + " < " + q(wav_) + ")");
+    ASSERT_EQ(r.status, 0) << method << ": " << r.err;
+    std::vector<double> beats;
+    double bpm = 0;
+    std::istringstream lines(r.out);
+    for (std::string line; std::getline(lines, line);) {
+      const auto j = nlohmann::json::parse(line);
+      if (j.contains("beat")) {
+        beats.push_back(j.at("beat").get<double>());
+        bpm = j.at("bpm").get<double>();
+        EXPECT_TRUE(j.contains("confidence"));
+      }
     }
+    // Causal: nothing before some context (6 s for the paper's, 2 s for the
+    // learned tracker's); then the known grid.
+    ASSERT_GT(beats.size(), 10u) << method;
+    EXPECT_NEAR(bpm, 120.0, 2.5) << method;
+    std::vector<double> truth;
+    for (double t : track_->beats_s)
+      if (t >= beats.front() - 0.05 && t <= 20.0) truth.push_back(t);
+    std::vector<double> in_track;
+    for (double t : beats)
+      if (t <= 20.0) in_track.push_back(t);
+    EXPECT_GE(robodance::test::beat_f_measure(truth, in_track), 0.9) << method;
   }
-  // Causal: nothing before 6 s of context; then the known grid.
-  ASSERT_GT(beats.size(), 10u);
-  EXPECT_NEAR(bpm, 120.0, 2.5);
-  std::vector<double> truth;
-  for (double t : track_->beats_s)
-    if (t >= beats.front() - 0.05 && t <= 20.0) truth.push_back(t);
-  std::vector<double> in_track;
-  for (double t : beats)
-    if (t <= 20.0) in_track.push_back(t);
-  EXPECT_GE(robodance::test::beat_f_measure(truth, in_track), 0.9);
 }
 
 TEST_F(Cli, LiveDanceWritesASessionLog) {

@@ -2,9 +2,12 @@
 #include "robodance/util/atomic_file.hpp"
 
 #include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <unistd.h>
 
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "robodance/error.hpp"
 #include "support/test_support.hpp"
@@ -70,4 +73,72 @@ TEST(AtomicFile, NewFileGetsTheUsualPermissions) {
   const auto perms = fs::status(p).permissions();
   EXPECT_NE(perms & fs::perms::owner_read, fs::perms::none);
   EXPECT_NE(perms & fs::perms::others_read, fs::perms::none);
+}
+
+// Targets that are not regular files are written in place, never renamed
+// over: as root a rename would replace a device node with a plain file.
+namespace {
+bool is_root() { return ::geteuid() == 0; }
+}  // namespace
+
+TEST(AtomicFile, ASymlinkIsFollowedAndKept) {
+  robodance::test::TempDir dir;
+  const fs::path real = dir.file("real.txt"), link = dir.file("link.txt");
+  write_text_atomic(real, "old");
+  fs::create_symlink("real.txt", link);
+  write_text_atomic(link, "new");
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(link)));
+  EXPECT_EQ(slurp(real), "new");
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator{}), 2);  // no temp left
+  // A link to a file not there yet creates the file, and the link stays.
+  const fs::path dangling = dir.file("later.txt");
+  fs::create_symlink("made.txt", dangling);
+  write_text_atomic(dangling, "made");
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(dangling)));
+  EXPECT_EQ(slurp(dir.file("made.txt")), "made");
+}
+
+TEST(AtomicFile, ANamedPipeGetsTheContentAndStaysAPipe) {
+  robodance::test::TempDir dir;
+  const fs::path fifo = dir.file("pipe");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::string got;
+  std::thread reader([&] { got = slurp(fifo); });
+  write_text_atomic(fifo, "through the pipe");
+  reader.join();
+  EXPECT_EQ(got, "through the pipe");
+  EXPECT_TRUE(fs::is_fifo(fifo));
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator{}), 1);
+}
+
+TEST(AtomicFile, ADeviceNodeIsWrittenNotReplaced) {
+  if (!is_root()) GTEST_SKIP() << "mknod needs root";
+  robodance::test::TempDir dir;
+  // Our own null and full devices (1,3 and 1,7) in a temp folder, never the real /dev.
+  const fs::path null = dir.file("null"), full = dir.file("full");
+  ASSERT_EQ(::mknod(null.c_str(), S_IFCHR | 0666, makedev(1, 3)), 0);
+  ASSERT_EQ(::mknod(full.c_str(), S_IFCHR | 0666, makedev(1, 7)), 0);
+  write_text_atomic(null, "gone");
+  EXPECT_TRUE(fs::is_character_file(null));
+  // A device that is full: a clear error naming it, and it is still the device.
+  try {
+    write_text_atomic(full, std::string(100000, 'x'));
+    FAIL() << "a write to a full device succeeded";
+  } catch (const robodance::Error& e) {
+    EXPECT_NE(std::string(e.what()).find(full.string() + ": write failed"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("No space left"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(fs::is_character_file(full));
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator{}), 2);
+}
+
+TEST(AtomicFile, DashAndDevStdoutAreStandardOutputInPlace) {
+  AtomicFile dash("-");
+  EXPECT_TRUE(dash.direct());
+  EXPECT_EQ(dash.temp_path(), "/dev/stdout");
+  AtomicFile out("/dev/stdout");
+  EXPECT_TRUE(out.direct());
+  robodance::test::TempDir dir;
+  AtomicFile plain(dir.file("plain.txt"));
+  EXPECT_FALSE(plain.direct());
 }

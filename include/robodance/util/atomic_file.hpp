@@ -10,6 +10,13 @@ namespace robodance::util {
 
 /// A temp file in the target's directory that becomes `target` on commit().
 /// Destroyed without commit() (an exception on the way), it removes itself.
+///
+/// Only a regular file (or a new path) is replaced by a rename. A target
+/// that is a device, a named pipe or a socket (`/dev/null`, a FIFO another
+/// program reads, a terminal), `/dev/stdout` and the other `/dev/fd` and
+/// `/proc/self/fd` names, and `-` (standard output) are written directly:
+/// renaming over them would destroy them (as root, `/dev/null` itself). A
+/// symbolic link is followed: its final target is replaced, the link stays.
 class AtomicFile {
  public:
   explicit AtomicFile(std::filesystem::path target);  ///< throws Error("TARGET: cannot write here (...)")
@@ -17,15 +24,21 @@ class AtomicFile {
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
 
-  /// Where to write (e.g. hand it to a library that takes a file name).
+  /// Where to write (e.g. hand it to a library that takes a file name): the
+  /// target itself when it is written directly.
   const std::filesystem::path& temp_path() const { return temp_; }
   const std::filesystem::path& target() const { return target_; }
-  /// Renames the temp file over the target. Throws Error on failure.
+  /// True when the target is written in place (not a regular file).
+  bool direct() const { return direct_; }
+  /// Renames the temp file over the target (nothing for a direct target).
+  /// Throws Error on failure.
   void commit();
 
  private:
-  std::filesystem::path target_;
+  std::filesystem::path target_;   // as the user named it
+  std::filesystem::path replace_;  // the regular file the rename replaces (a link's final target)
   std::filesystem::path temp_;
+  bool direct_ = false;
   bool committed_ = false;
 };
 

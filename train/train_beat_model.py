@@ -170,7 +170,7 @@ def main():
     ap.add_argument("--input-kernel", type=int, default=3)
     ap.add_argument("--layers", type=int, default=10)
     ap.add_argument("--causal", action="store_true")
-    ap.add_argument("--dropout", type=float, default=0.1)
+    ap.add_argument("--dropout", type=float, default=0.2)
     ap.add_argument("--segment", type=int, default=3000, help="frames per training segment")
     ap.add_argument("--batch", type=int, default=4)
     ap.add_argument("--lr", type=float, default=2e-3)

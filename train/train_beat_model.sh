@@ -33,7 +33,7 @@ fi
 cmake --preset release >/dev/null
 cmake --build --preset release --target robodance_features
 mkdir -p "$work"
-/usr/bin/python3 train/render_midi.py --midi "$midi" --out "$work" --jobs 2 --seed 1
+/usr/bin/python3 train/render_midi.py --midi "$midi" --out "$work" --jobs 2 --seed 1 --hours-train 14
 for split in train valid; do
   find "$work/$split" -name '*.wav' -print0 | xargs -0 -n 64 build/release/robodance_features "$work/$split"
 done

@@ -152,13 +152,17 @@ struct BeatDbnConfig {
   /// between two states does not have to alternate between them.
   int tempo_states = 0;
   double transition_lambda = 100.0; ///< tempo change at a beat: p ~ exp(-lambda |T'/T - 1|)
-  int observation_lambda = 16;      ///< the first 1/lambda of a beat period is "at a beat"
+  /// The 1/lambda of a beat period around a beat is "at a beat". madmom's 16;
+  /// 24 measured better on the development sets (see README, DBN settings).
+  int observation_lambda = 24;
   /// Log-Gaussian tempo prior added to every frame's score: the metrical
   /// level the activations leave open (say 90 vs 180 BPM) goes to the tempo
   /// nearer prior_bpm. prior_weight 0 turns it off.
-  Bpm prior_bpm = 120.0;
+  /// Off by default: the best prior on the development sets (80 BPM, weight
+  /// 0.03) halved the validation recordings' tempo (README, DBN settings).
+  Bpm prior_bpm = 100.0;
   double prior_octaves = 1.0;       ///< the prior's standard deviation
-  double prior_weight = 0.002;      ///< per frame, in log-probability units
+  double prior_weight = 0.0;        ///< per frame, in log-probability units
   /// Only the span from the first to the last frame whose activation reaches
   /// this is decoded, so no beat is placed in the silence before or after
   /// the music (madmom's threshold).
@@ -185,6 +189,9 @@ BarEstimate decode_bars(std::span<const float> downbeat_activation, std::span<co
 struct LearnedConfig {
   BeatDbnConfig dbn;
   double silence_activation = 0.05;  ///< below this everywhere: no beats (silence, not music)
+  /// No band of any frame above this (log(1 + 1000 x) = 0.01: about -100 dB):
+  /// digital silence, no beats, whatever the network's biases make of it.
+  float silence_band = 0.01f;
 };
 
 /// From activations to Beats (times, BPM, tempo curve, meter, downbeats).

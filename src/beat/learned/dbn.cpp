@@ -95,47 +95,63 @@ std::vector<double> decode_beats_dbn(std::span<const float> all, const BeatDbnCo
   const std::span<const float> act = all.subspan(first, end - first);
   const std::size_t n = m.interval.size(), S = m.offset.back(), T = act.size();
   if (T == 0) return {};
-  std::vector<double> score(S), last(n);
+  // Each tempo's scores are a ring: position p sits at slot (head + p) mod
+  // T_i, so advancing every position by one frame is one index change.
+  std::vector<double> score(S, -std::log(double(S))), last(n), fresh(n);
+  std::vector<int> head(n, 0);
   std::vector<std::uint8_t> back(T * n, 0);
+  // Predecessors j can come from: the tempi whose transition is possible
+  // (a contiguous run, the periods being sorted).
+  std::vector<std::size_t> from_lo(n), from_hi(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    from_lo[j] = n, from_hi[j] = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (std::isfinite(m.log_trans[i * n + j])) from_lo[j] = std::min(from_lo[j], i), from_hi[j] = i + 1;
+  }
   const double lambda = cfg.observation_lambda;
   auto observe = [&](std::size_t t) {
     const double a = std::clamp(double(act[t]), 1e-6, 1.0 - 1e-6);
     const double at = std::log(a), off = std::log((1.0 - a) / (lambda - 1.0));
-    double best = -std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < n; ++i) {
       double* s = score.data() + m.offset[i];
-      const int len = m.interval[i], lo = m.after[i], hi = len - m.before[i];
-      for (int p = 0; p < len; ++p) {
-        s[p] += (p < lo || p >= hi ? at : off) + m.prior[i];
-        best = std::max(best, s[p]);
-      }
+      const int len = m.interval[i];
+      const double base = off + m.prior[i], gain = at - off;
+      for (int k = 0; k < len; ++k) s[k] += base;
+      // The beat region: positions 0..after-1 and len-before..len-1.
+      for (int p = -m.before[i]; p < m.after[i]; ++p) s[((head[i] + p) % len + len) % len] += gain;
     }
-    for (double& s : score) s -= best;  // keeps the numbers small over hours of audio
+    // Keep the numbers small over hours of audio (only the differences matter).
+    if (t % 64 == 0) {
+      const double best = *std::max_element(score.begin(), score.end());
+      for (double& v : score) v -= best;
+    }
   };
-  std::fill(score.begin(), score.end(), -std::log(double(S)));
   observe(0);
   for (std::size_t t = 1; t < T; ++t) {
-    for (std::size_t i = 0; i < n; ++i) last[i] = score[m.offset[i + 1] - 1];
     for (std::size_t i = 0; i < n; ++i) {
-      double* s = score.data() + m.offset[i];
-      std::copy_backward(s, s + m.interval[i] - 1, s + m.interval[i]);
+      const int len = m.interval[i];
+      head[i] = (head[i] + len - 1) % len;  // the old last position's slot becomes position 0
+      last[i] = score[m.offset[i] + std::size_t(head[i])];
     }
     for (std::size_t j = 0; j < n; ++j) {
       double best = -std::numeric_limits<double>::infinity();
       std::size_t arg = j;
-      for (std::size_t i = 0; i < n; ++i) {
-        const double v = last[i] + m.log_trans[i * n + j];
+      const double* lt = m.log_trans.data() + j;
+      for (std::size_t i = from_lo[j]; i < from_hi[j]; ++i) {
+        const double v = last[i] + lt[i * n];
         if (v > best) best = v, arg = i;
       }
-      score[m.offset[j]] = best;
+      fresh[j] = best;
       back[t * n + j] = std::uint8_t(arg);
     }
+    for (std::size_t j = 0; j < n; ++j) score[m.offset[j] + std::size_t(head[j])] = fresh[j];
     observe(t);
   }
   // Backtrack from the best final state.
   std::size_t best_state = std::size_t(std::max_element(score.begin(), score.end()) - score.begin());
   std::size_t tempo = std::size_t(std::upper_bound(m.offset.begin(), m.offset.end(), best_state) - m.offset.begin()) - 1;
-  int pos = int(best_state - m.offset[tempo]);
+  const int slot = int(best_state - m.offset[tempo]), len0 = m.interval[tempo];
+  int pos = (slot - head[tempo] + len0) % len0;
   std::vector<std::uint8_t> starts(T, 0);
   std::vector<int> period(T, 0);
   // A path that ends just before a position 0 (inside its beat region) has

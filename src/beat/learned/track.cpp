@@ -109,6 +109,18 @@ Beats beats_from_activations(const Activations& act, Seconds duration_s, const L
   return out;
 }
 
+namespace {
+Beats decode(const FeatureMatrix& m, Seconds duration_s, const BeatNetwork& net, const LearnedConfig& cfg) {
+  if (m.data.empty() || *std::max_element(m.data.begin(), m.data.end()) < cfg.silence_band) {
+    Beats out;
+    out.duration_s = duration_s;
+    out.silent = true;
+    return out;
+  }
+  return beats_from_activations(net.run(m), duration_s, cfg);
+}
+}  // namespace
+
 Beats track_learned(audio::MonoStream& stream, const BeatNetwork& net, const LearnedConfig& cfg) {
   const SpectrogramConfig& sc = net.features();
   if (stream.sample_rate() != sc.sample_rate)
@@ -139,12 +151,12 @@ Beats track_learned(audio::MonoStream& stream, const BeatNetwork& net, const Lea
     }
     pending.insert(pending.end(), block.begin() + long(used), block.end());
   }
-  return beats_from_activations(net.run(m), double(samples) / sc.sample_rate, cfg);
+  return decode(m, double(samples) / sc.sample_rate, net, cfg);
 }
 
 Beats track_learned(std::span<const float> samples, const BeatNetwork& net, const LearnedConfig& cfg) {
-  return beats_from_activations(net.run(log_spectrogram(samples, net.features())),
-                                double(samples.size()) / net.features().sample_rate, cfg);
+  return decode(log_spectrogram(samples, net.features()), double(samples.size()) / net.features().sample_rate, net,
+                cfg);
 }
 
 }  // namespace robodance::beat

@@ -1,0 +1,122 @@
+// Tests of the learned method end to end with the shipped networks
+// (src/beat/learned/track.cpp, online.cpp and the compiled-in weights):
+// synthesised drums and clicks with known beats, two rendered MIDI clips the
+// networks never trained on (tests/fixtures/), determinism, the causal
+// tracker announcing beats before they sound.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+
+#include "robodance/audio/decoder.hpp"
+#include "robodance/beat/learned.hpp"
+#include "robodance/error.hpp"
+#include "support/test_support.hpp"
+
+namespace robodance::beat {
+namespace {
+
+std::vector<double> read_beats(const std::string& path) {
+  std::ifstream f(path);
+  std::vector<double> v;
+  for (double t; f >> t;) v.push_back(t);
+  return v;
+}
+
+std::string fixture(const std::string& name) { return std::string(ROBODANCE_SOURCE_DIR) + "/tests/fixtures/" + name; }
+
+TEST(LearnedModel, TheShippedNetworksLoadAndSayWhatTheyAre) {
+  const auto net = BeatNetwork::load_default();
+  EXPECT_FALSE(net->causal());
+  EXPECT_EQ(net->bands(), LogSpectrogram(net->features()).bands());
+  EXPECT_GT(net->parameters(), 10000u);
+  EXPECT_LT(net->parameters(), 500000u);  // "a few hundred thousand parameters at most"
+  EXPECT_NE(net->description().find("trained"), std::string::npos) << net->description();
+  const auto causal = BeatNetwork::load_default_causal();
+  EXPECT_TRUE(causal->causal());
+}
+
+class LearnedDrums : public ::testing::TestWithParam<double> {};
+
+TEST_P(LearnedDrums, BeatsAndTempoOfASynthesisedDrumPattern) {
+  const double bpm = GetParam();
+  const auto net = BeatNetwork::load_default();
+  const Beats b = track_learned(test::drum_pattern(bpm, 20.0), *net);
+  EXPECT_NEAR(b.bpm, bpm, 0.03 * bpm);
+  EXPECT_GE(test::beat_f_measure(test::beat_grid(bpm, 20.0), b.times_s), 0.9);
+  EXPECT_EQ(b.meter, 4);
+}
+INSTANTIATE_TEST_SUITE_P(Tempi, LearnedDrums, ::testing::Values(80.0, 100.0, 120.0, 140.0));
+
+TEST(LearnedModel, RenderedMidiClipsItNeverTrainedOn) {
+  const auto net = BeatNetwork::load_default();
+  auto track = [&](const std::string& name) {
+    audio::MonoStream stream(fixture(name + ".ogg"));
+    return track_learned(stream, *net);
+  };
+  // A real drummer (funk, 108 BPM): the annotated beats.
+  const auto drums = read_beats(fixture("groove_funk_108.beats"));
+  ASSERT_GT(drums.size(), 20u);
+  EXPECT_GE(test::beat_f_measure(drums, track("groove_funk_108").times_s), 0.9);
+  // A pianist at 66 BPM playing eighths: the network hears the eighths as
+  // beats (every method here does: the metrical level is the known weak
+  // point, README). Every annotated beat is found, at that level or double.
+  const auto piano = read_beats(fixture("pop909_880_piano.beats"));
+  const Beats b = track("pop909_880_piano");
+  std::size_t found = 0;
+  for (double r : piano)
+    found += std::any_of(b.times_s.begin(), b.times_s.end(), [&](double t) { return std::abs(t - r) <= 0.07; });
+  EXPECT_GE(double(found) / double(piano.size()), 0.9);
+  const double ref_bpm = 60.0 * double(piano.size() - 1) / (piano.back() - piano.front());
+  EXPECT_TRUE(std::abs(b.bpm - ref_bpm) < 0.04 * ref_bpm || std::abs(b.bpm - 2 * ref_bpm) < 0.08 * ref_bpm) << b.bpm;
+}
+
+TEST(LearnedModel, SameInputSameBeatsBitForBit) {
+  const auto net = BeatNetwork::load_default();
+  const auto x = test::drum_pattern(113.0, 12.0);
+  const Beats a = track_learned(x, *net), b = track_learned(x, *net);
+  ASSERT_EQ(a.times_s.size(), b.times_s.size());
+  for (std::size_t i = 0; i < a.times_s.size(); ++i) EXPECT_EQ(a.times_s[i], b.times_s[i]);
+  EXPECT_EQ(a.bpm, b.bpm);
+  EXPECT_EQ(a.downbeats_s, b.downbeats_s);
+}
+
+TEST(LearnedModel, SilenceHasNoBeats) {
+  const auto net = BeatNetwork::load_default();
+  const Beats b = track_learned(std::vector<float>(44100 * 5, 0.0f), *net);
+  EXPECT_TRUE(b.silent);
+  EXPECT_TRUE(b.times_s.empty());
+}
+
+TEST(LearnedTracker, AnnouncesTheBeatsOfADrumPatternBeforeTheySound) {
+  const auto net = BeatNetwork::load_default_causal();
+  for (double bpm : {90.0, 128.0}) {
+    LearnedTracker tracker(net);
+    const auto x = test::drum_pattern(bpm, 20.0);
+    const std::size_t hop = std::size_t(tracker.hop());
+    std::vector<double> times;
+    for (std::size_t i = 0; i + hop <= x.size(); i += hop) {
+      for (const TrackedBeat& b : tracker.push_audio(std::span<const float>(x).subspan(i, hop))) {
+        const double heard_s = double(i + hop) / tracker.sample_rate();
+        EXPECT_GT(b.time_s, heard_s) << "announced after it sounded";
+        times.push_back(b.time_s);
+      }
+    }
+    // The first 2 s are the warm-up: score from 3 s on.
+    std::vector<double> ref, est;
+    for (double t : test::beat_grid(bpm, 20.0))
+      if (t > 3.0) ref.push_back(t);
+    for (double t : times)
+      if (t > 3.0) est.push_back(t);
+    EXPECT_GE(test::beat_f_measure(ref, est), 0.9) << bpm << " BPM";
+    EXPECT_NEAR(tracker.bpm(), bpm, 0.04 * bpm);
+  }
+}
+
+TEST(LearnedTracker, RefusesAModelThatLooksAhead) {
+  EXPECT_THROW(LearnedTracker(BeatNetwork::load_default()), Error);
+}
+
+}  // namespace
+}  // namespace robodance::beat

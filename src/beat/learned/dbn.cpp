@@ -10,16 +10,14 @@
 #include <sstream>
 
 #include "dbn_model.hpp"
+#include "../checks.hpp"
 #include "robodance/error.hpp"
 
 namespace robodance::beat {
 namespace {
 template <class T>
 void require(bool ok, const char* field, const char* rule, T got) {
-  if (ok) return;
-  std::ostringstream s;
-  s << field << " must be " << rule << ", got " << got;
-  throw Error("beat dbn", s.str());
+  detail::require(ok, "beat dbn", field, rule, got);
 }
 }  // namespace
 

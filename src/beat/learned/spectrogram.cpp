@@ -7,16 +7,14 @@
 #include "../log_filterbank.hpp"
 #include "robodance/beat/learned.hpp"
 #include "robodance/beat/stft.hpp"
+#include "../checks.hpp"
 #include "robodance/error.hpp"
 
 namespace robodance::beat {
 namespace {
 template <class T>
 void require(bool ok, const char* field, const char* rule, T got) {
-  if (ok) return;
-  std::ostringstream s;
-  s << field << " must be " << rule << ", got " << got;
-  throw Error("spectrogram", s.str());
+  detail::require(ok, "spectrogram", field, rule, got);
 }
 }  // namespace
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "../checks.hpp"
 #include "robodance/audio/decoder.hpp"
 #include "robodance/beat/learned.hpp"
 #include "robodance/error.hpp"
@@ -11,14 +12,7 @@
 namespace robodance::beat {
 namespace {
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + long(mid), v.end());
-  const double hi = v[mid];
-  if (v.size() % 2) return hi;
-  return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + long(mid)));
-}
+using detail::median;
 
 // The downbeat activation's peak near a beat (the two are trained apart and
 // may peak a frame apart).

@@ -5,16 +5,14 @@
 #include <utility>
 
 #include "robodance/beat/multifeature.hpp"
+#include "../checks.hpp"
 #include "robodance/error.hpp"
 
 namespace robodance::beat {
 namespace {
 template <class T>
 void require(bool ok, const char* field, const char* rule, T got) {
-  if (ok) return;
-  std::ostringstream s;
-  s << field << " must be " << rule << ", got " << got;
-  throw Error("multifeature", s.str());
+  detail::require(ok, "multifeature", field, rule, got);
 }
 bool finite_pos(double v) { return std::isfinite(v) && v > 0.0; }
 bool non_negative(double v) { return std::isfinite(v) && v >= 0.0; }

@@ -3,18 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "../checks.hpp"
 #include "detail.hpp"
 
 namespace robodance::beat {
 namespace {
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + long(mid), v.end());
-  const double hi = v[mid];
-  if (v.size() % 2) return hi;
-  return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + long(mid)));
-}
+using detail::median;
 
 // No frame's summed flux reaches `threshold` (one log unit by default): nothing in the file rises
 // above roughly -60 dB, so there is no onset to follow.

@@ -7,8 +7,9 @@
 #   train/train_beat_model.sh [MIDI_DIR] [WORK_DIR] [-- train_beat_model.py options]
 #
 # Fixed seeds throughout. On the 2-core development machine: rendering
-# 10 min (7.7 h of audio, 2.8 GB in WORK_DIR), features 16 s, then both
-# networks train side by side, one core each, for --minutes (default 38).
+# about 21 min (12.3 h of training and 2.4 h of held-out audio
+# in WORK_DIR: 6 GB), features 30 s, then both networks train side by side, one
+# core each, for --minutes (default 38; the shipped run used 36).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 midi=${1:-../shared/corpus/midi}

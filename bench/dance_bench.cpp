@@ -74,8 +74,8 @@ int reachable_pairs(const robot::Model& m, const robot::PoseSet& poses, Seconds 
                     double servo_hz, int* fit_count) {
   int reached = 0, fits = 0;
   robot::KinematicConfig kc;
-  kc.servo_hz = servo_hz;
-  kc.position_gain_per_s = std::min(kc.position_gain_per_s, 0.5 * servo_hz);
+  kc.servo.servo_hz = servo_hz;
+  kc.servo.position_gain_per_s = std::min(kc.servo.position_gain_per_s, 0.5 * servo_hz);
   for (int s = 0; s < poses.size(); ++s)
     for (int a = 0; a < poses.size(); ++a) {
       if (a == s) continue;

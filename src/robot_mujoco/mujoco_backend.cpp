@@ -25,7 +25,7 @@ MujocoBackend::MujocoBackend(Model model, const MujocoConfig& cfg) : model_(std:
     throw Error(kWhat, "timestep_s, servo_bandwidth_hz and servo_damping_ratio must be positive");
   if (2.0 * std::numbers::pi * cfg_.servo_bandwidth_hz * cfg_.mjcf.timestep_s > 0.2)
     throw Error(kWhat, "servo bandwidth too high for the timestep (w dt above 0.2 makes the explicit PD ring)");
-  if (cfg_.goal_points < 2) throw Error(kWhat, "goal_points must be >= 2");
+  cfg_.follower.validate(kWhat);
 
   m_ = cfg_.urdf_path.empty() ? compile_model(model_, cfg_.mjcf) : compile_urdf(cfg_.urdf_path, model_, cfg_.mjcf);
   d_.reset(mj_makeData(m_.get()));
@@ -48,14 +48,10 @@ MujocoBackend::MujocoBackend(Model model, const MujocoConfig& cfg) : model_(std:
       extra_dadr_.push_back(m_->jnt_dofadr[id]);
       extra_hold_.push_back(m_->qpos0[m_->jnt_qposadr[id]]);
     }
-  for (int a = 0; a < kArms; ++a) {
-    arm_begin_[std::size_t(a)] = model_.arm_offset(Arm(a));
-    arm_end_[std::size_t(a)] = arm_begin_[std::size_t(a)] + model_.arm_dof(Arm(a));
-  }
-  r_.assign(std::size_t(n), 0.0);
-  v_ff_.assign(std::size_t(n), 0.0);
+  q_meas_.assign(std::size_t(n), 0.0);
   JointVector mid(n);
   for (int i = 0; i < n; ++i) mid[i] = 0.5 * (model_.limits(i).lower + model_.limits(i).upper);
+  follower_ = std::make_unique<TrajectoryFollower>(model_, cfg_.follower, mid);
   go_to(mid);
 }
 
@@ -74,19 +70,19 @@ void MujocoBackend::go_to(const JointVector& q) {
   mj_resetData(m_.get(), d_.get());
   for (int i = 0; i < model_.nq(); ++i) d_->qpos[qadr_[std::size_t(i)]] = q[i];
   mj_forward(m_.get(), d_.get());
-  hold_ = q;
+  follower_->hold(q);
   clock_s_ = 0.0;
-  has_active_ = false;
-  aborted_ = {false, false};
   next_record_k_ = 0.0;
 }
 
 void MujocoBackend::stop() {
   mju_zero(d_->qvel, m_->nv);
   mj_forward(m_.get(), d_.get());
-  hold_ = observe();
-  has_active_ = false;
-  aborted_ = {false, false};
+  follower_->hold(observe());
+}
+
+void MujocoBackend::measured(std::vector<double>& q) const {
+  for (std::size_t i = 0; i < qadr_.size(); ++i) q[i] = d_->qpos[qadr_[i]];
 }
 
 void MujocoBackend::set_recording(double hz) {
@@ -95,108 +91,43 @@ void MujocoBackend::set_recording(double hz) {
 }
 
 MoveResult MujocoBackend::execute(const MoveCommand& cmd) {
-  const int n = model_.nq();
-  if (cmd.target.size() != n) {
-    std::ostringstream m;
-    m << "move command has " << cmd.target.size() << " joint angles, expected " << n;
-    throw Error(kWhat, m.str());
-  }
-  if (!cmd.target.allFinite()) throw Error(kWhat, "move command target is not finite");
-  if (!std::isfinite(cmd.duration_s) || !(cmd.duration_s > 0.0)) throw Error(kWhat, "move command has no duration");
-  if (!std::isfinite(cmd.start_s) || cmd.start_s < clock_s_ - kTimeEpsilon) {
-    std::ostringstream m;
-    m << "move command starts at " << cmd.start_s << " s, before the clock (" << clock_s_
-      << " s): the JTAS would skip ahead";
-    throw Error(kWhat, m.str());
-  }
-  const JointVector q_now = observe();
-  if (cmd.from.size() != 0) {
-    if (cmd.from.size() != n) throw Error(kWhat, "move command's start position has the wrong size");
-    for (int i = 0; i < n; ++i)
-      if (!(std::abs(cmd.from[i] - q_now[i]) <= cfg_.from_tolerance_rad)) {
-        std::ostringstream m;
-        m << "move command was checked from another position (" << model_.joint(i).name << " is at " << q_now[i]
-          << " rad, the command assumed " << cmd.from[i] << "): make it from observe()";
-        throw Error(kWhat, m.str());
-      }
-  }
+  check_move_command(model_, cmd, clock_s_, kWhat);
+  // Checked now, not at the stamp as the kinematic backend does: MuJoCo's
+  // state cannot be put back cheaply if the arms were elsewhere by then.
+  if (const std::string why = from_mismatch(model_, cmd, observe(), clock_s_, cfg_.follower.from_tolerance_rad);
+      !why.empty())
+    throw Error(kWhat, why);
 
   MoveResult res;
   std::vector<JointSample>* trace = record_hz_ > 0.0 ? &res.trace : nullptr;
   std::string fault;
   contact_ = false;
   last_contact_.clear();
+  // MuJoCo counts its warnings (a bad acceleration resets the simulation):
+  // any new one during this move is a fault of the move.
+  std::array<int, mjNWARNING> warnings0{};
+  for (int w = 0; w < mjNWARNING; ++w) warnings0[std::size_t(w)] = d_->warning[w].number;
   const Seconds start = std::max(cmd.start_s, clock_s_);
   advance_to(start, trace, fault);
 
   // The client computed the goals from the position it measured (cmd.from),
   // with the stamp it asked for: a late start shifts nothing but the stamp.
-  MoveCommand stamped = cmd;
-  stamped.start_s = start;
-  active_ = commanded_trajectory(model_, observe(), stamped, cfg_.goal_points, cfg_.jtas);
-  has_active_ = true;
-  aborted_ = {false, false};
-  tick_ = -2;
+  follower_->start(model_, observe(), cmd, start);
   advance_to(start + cmd.duration_s, trace, fault);
 
   res.q_end = observe();
-  for (int a = 0; a < kArms; ++a) {
-    bool ok = true;
-    for (int i = arm_begin_[std::size_t(a)]; i < arm_end_[std::size_t(a)]; ++i)
-      ok = ok && std::abs(res.q_end[i] - cmd.target[i]) <= cfg_.reach_tolerance_rad;
-    res.reached[std::size_t(a)] = ok;
+  res.reached = reached(model_, res.q_end, cmd.target, cfg_.follower.reach_tolerance_rad);
+  for (int w = 0; w < mjNWARNING; ++w) {
+    const int more = d_->warning[w].number - warnings0[std::size_t(w)];
+    if (more <= 0) continue;
+    std::ostringstream m;
+    m << (fault.empty() ? "" : "; ") << "MuJoCo warning: " << mju_warningText(w, d_->warning[w].lastinfo)
+      << " (" << more << (more == 1 ? " time)" : " times)");
+    fault += m.str();
   }
   res.contact = contact_;
   res.fault = fault;
   return res;
-}
-
-void MujocoBackend::update_command() {
-  const int n = model_.nq();
-  if (has_active_ && clock_s_ >= active_.start_s() - kTimeEpsilon) {
-    const long k = std::max(0L, active_.tick_at(clock_s_));
-    if (k == tick_) return;
-    active_.command_at_tick(k, r_.data(), v_ff_.data());
-    tick_ = k;
-    for (int a = 0; a < kArms; ++a)
-      if (aborted_[std::size_t(a)])
-        for (int i = arm_begin_[std::size_t(a)]; i < arm_end_[std::size_t(a)]; ++i) {
-          r_[std::size_t(i)] = hold_[i];
-          v_ff_[std::size_t(i)] = 0.0;
-        }
-    return;
-  }
-  for (int i = 0; i < n; ++i) {
-    r_[std::size_t(i)] = hold_[i];
-    v_ff_[std::size_t(i)] = 0.0;
-  }
-  tick_ = -2;
-}
-
-void MujocoBackend::check_path_tolerance(std::string& fault) {
-  if (!has_active_ || clock_s_ < active_.start_s() - kTimeEpsilon) return;
-  const double tol = cfg_.jtas.path_tolerance_rad;
-  for (int a = 0; a < kArms; ++a) {
-    if (aborted_[std::size_t(a)] || arm_end_[std::size_t(a)] == arm_begin_[std::size_t(a)]) continue;
-    if (clock_s_ > active_.tolerance_end_s(arm_begin_[std::size_t(a)])) continue;
-    for (int i = arm_begin_[std::size_t(a)]; i < arm_end_[std::size_t(a)]; ++i) {
-      const double q = d_->qpos[qadr_[std::size_t(i)]];
-      const double err = r_[std::size_t(i)] - q;
-      if (std::abs(err) < tol) continue;
-      std::ostringstream m;
-      m.precision(3);
-      m << (fault.empty() ? "" : "; ") << to_string(static_cast<Arm>(a)) << " arm: path tolerance violated, " << model_.joint(i).name
-        << " " << std::abs(err) << " rad behind its command at " << clock_s_ << " s (PATH_TOLERANCE_VIOLATED, holding)";
-      fault += m.str();
-      aborted_[std::size_t(a)] = true;
-      for (int j = arm_begin_[std::size_t(a)]; j < arm_end_[std::size_t(a)]; ++j) {
-        hold_[j] = d_->qpos[qadr_[std::size_t(j)]];
-        r_[std::size_t(j)] = hold_[j];
-        v_ff_[std::size_t(j)] = 0.0;
-      }
-      break;
-    }
-  }
 }
 
 void MujocoBackend::physics_step(double dt) {
@@ -211,8 +142,8 @@ void MujocoBackend::physics_step(double dt) {
     const std::size_t u = std::size_t(i);
     const int dof = dadr_[u];
     const double inertia = d->qM[m->dof_Madr[dof]];
-    const double e = r_[u] - d->qpos[qadr_[u]];
-    const double edot = v_ff_[u] - d->qvel[dof];
+    const double e = follower_->r()[u] - d->qpos[qadr_[u]];
+    const double edot = follower_->v_ff()[u] - d->qvel[dof];
     const double tau = inertia * (kp * e + kd * edot) + d->qfrc_bias[dof];
     d->qfrc_applied[dof] = std::clamp(tau, -effort_[u], effort_[u]);
   }
@@ -254,27 +185,12 @@ void MujocoBackend::advance_to(Seconds t_end, std::vector<JointSample>* trace, s
   const double dt_max = cfg_.mjcf.timestep_s;
   q_prev_.resize(model_.nq());
   while (clock_s_ < t_end - kTimeEpsilon) {
-    if (has_active_ && clock_s_ > active_.tolerance_end_s() + kTimeEpsilon) {
-      const JointVector& last = active_.final_positions();
-      for (int a = 0; a < kArms; ++a)
-        if (!aborted_[std::size_t(a)])
-          for (int i = arm_begin_[std::size_t(a)]; i < arm_end_[std::size_t(a)]; ++i) hold_[i] = last[i];
-      has_active_ = false;
-      aborted_ = {false, false};
-    }
     // Steps end on the JTAS ticks and on t_end, so a command change falls on a step boundary.
-    double next = std::min(t_end, clock_s_ + dt_max);
-    if (has_active_) {
-      if (clock_s_ < active_.start_s() - kTimeEpsilon) {
-        next = std::min(next, active_.start_s());
-      } else {
-        const long k = active_.tick_at(clock_s_);
-        next = std::min(next, active_.start_s() + double(k + 1) / cfg_.jtas.rate_hz);
-      }
-    }
+    follower_->update(clock_s_);
+    double next = std::min({t_end, clock_s_ + dt_max, follower_->next_change_s(clock_s_)});
     if (next - clock_s_ < 1e-7) next = std::min(t_end, clock_s_ + dt_max);  // never a degenerate step
-    update_command();
-    check_path_tolerance(fault);
+    measured(q_meas_);
+    follower_->check_path(clock_s_, q_meas_.data(), fault);
     t_prev_ = clock_s_;
     if (trace)
       for (int i = 0; i < model_.nq(); ++i) q_prev_[i] = d_->qpos[qadr_[std::size_t(i)]];

@@ -18,8 +18,9 @@
 #include "robodance/error.hpp"
 #include "robodance/robot/ros_convert.hpp"
 #include "robodance/robot/ros_node.hpp"
+#include "robodance/robot/follower.hpp"
+#include "robodance/robot/servo.hpp"
 #include "robodance/robot/trajectory.hpp"
-#include "servo.hpp"
 
 namespace robodance::robot {
 
@@ -58,25 +59,23 @@ struct RosSimRobot::Impl {
   bool shut_down = false;
   std::mutex shutdown_mutex;
 
-  // Servo state and commands (mutex).
+  // Servo state and the trajectory server (mutex).
   mutable std::mutex mutex;
-  std::unique_ptr<sim::Servo> servo;
-  std::vector<double> r, v_ff;
+  std::unique_ptr<ServoLaw> law;
+  std::unique_ptr<TrajectoryFollower> follower;
+  JointVector q, qdot, q_next, qdot_next;
   std::vector<char> jammed;
+  std::array<std::string, kArms> path_fault;  ///< set by the servo thread when an arm's goal aborts
   std::vector<SimGoalRecord> records;
 
   JointVector arm_q(Arm arm) const {
     std::lock_guard<std::mutex> lock(mutex);
-    return servo->q().segment(model.arm_offset(arm), model.arm_dof(arm));
+    return q.segment(model.arm_offset(arm), model.arm_dof(arm));
   }
 
   void hold(Arm arm) {
     std::lock_guard<std::mutex> lock(mutex);
-    const int off = model.arm_offset(arm), n = model.arm_dof(arm);
-    for (int i = off; i < off + n; ++i) {
-      r[std::size_t(i)] = servo->q()[i];
-      v_ff[std::size_t(i)] = 0.0;
-    }
+    follower->hold(arm, q);
   }
 
   std::size_t add_record(Arm arm, double stamp) {
@@ -137,7 +136,7 @@ struct RosSimRobot::Impl {
 
     // The goal's own tolerances override the server's, per joint (JTAS rules:
     // 0 keeps the default, a negative value lifts the limit).
-    JtasConfig jtas = cfg.servo.jtas;
+    JtasConfig jtas = cfg.follower.jtas;
     if (goal->goal_time_tolerance > ros::Duration(0)) jtas.goal_time_s = goal->goal_time_tolerance.toSec();
     std::vector<double> path_tol(std::size_t(n), jtas.path_tolerance_rad), goal_tol(std::size_t(n), 0.0);
     for (std::size_t i = 0; i < names.size(); ++i) {
@@ -149,9 +148,12 @@ struct RosSimRobot::Impl {
 
     const double stamp = goal->trajectory.header.stamp.toSec();
     const double start = stamp > 0.0 ? stamp : ros_bridge::ros_now_s();
-    CommandedTrajectory traj;
+    const JointVector last = points.back().positions;
     try {
-      traj = CommandedTrajectory(arm_q(arm), points, start, jtas);
+      const JointVector current = arm_q(arm);
+      std::lock_guard<std::mutex> lock(mutex);
+      path_fault[std::size_t(arm)].clear();
+      follower->start(arm, current, std::move(points), start, jtas, path_tol);
     } catch (const Error& e) {
       return abort(server, rec, Result::INVALID_GOAL, e.what());
     }
@@ -163,46 +165,43 @@ struct RosSimRobot::Impl {
     };
     if (!sleep_until(server, start)) return preempted();
 
-    std::vector<double> qc(static_cast<std::size_t>(n)), qdc(static_cast<std::size_t>(n));
     control_msgs::FollowJointTrajectoryFeedback fb;
     fb.joint_names = names;
-    // A stamp in the past skips ahead, as the JTAS does: the first tick is the one in force now.
-    for (long k = std::max(0L, traj.tick_at(ros_bridge::ros_now_s()));; ++k) {
-      const double t_k = start + double(k) / jtas.rate_hz;
+    fb.desired.positions.resize(std::size_t(n));
+    fb.desired.velocities.resize(std::size_t(n));
+    fb.actual.positions.resize(std::size_t(n));
+    fb.error.positions.resize(std::size_t(n));
+    // The servo thread runs the goal (follower.hpp); this one reports on it
+    // once a tick. A stamp in the past skips ahead, as the JTAS does.
+    const double tick_s = 1.0 / jtas.rate_hz;
+    for (double t_k = start + tick_s * std::max(0.0, std::floor((ros_bridge::ros_now_s() - start) / tick_s));;
+         t_k += tick_s) {
       if (!sleep_until(server, t_k)) return preempted();
-      traj.command_at_tick(k, qc.data(), qdc.data());
-      JointVector measured(n);
+      std::string fault;
+      bool over = false;
       {
         std::lock_guard<std::mutex> lock(mutex);
-        for (int i = 0; i < n; ++i) {
-          r[std::size_t(off + i)] = qc[std::size_t(i)];
-          v_ff[std::size_t(off + i)] = qdc[std::size_t(i)];
-          measured[i] = servo->q()[off + i];
-        }
         if (std::isnan(records[rec].started_s)) records[rec].started_s = ros_bridge::ros_now_s();
-      }
-      for (int i = 0; i < n; ++i) {
-        const double err = std::abs(qc[std::size_t(i)] - measured[i]);
-        if (err >= path_tol[std::size_t(i)]) {
-          hold(arm);
-          return abort(server, rec, Result::PATH_TOLERANCE_VIOLATED,
-                       names[std::size_t(i)] + " tracking error " + fmt(err) + " rad reached the path tolerance " +
-                           fmt(path_tol[std::size_t(i)]) + " rad");
+        fault.swap(path_fault[std::size_t(arm)]);
+        over = !follower->active(arm);
+        for (int i = 0; i < n; ++i) {
+          fb.desired.positions[std::size_t(i)] = follower->r()[std::size_t(off + i)];
+          fb.desired.velocities[std::size_t(i)] = follower->v_ff()[std::size_t(off + i)];
+          fb.actual.positions[std::size_t(i)] = q[off + i];
+          fb.error.positions[std::size_t(i)] = fb.desired.positions[std::size_t(i)] - q[off + i];
         }
       }
+      if (!fault.empty()) {
+        hold(arm);
+        return abort(server, rec, Result::PATH_TOLERANCE_VIOLATED, fault);
+      }
+      if (over) break;
       fb.header.stamp = ros::Time::now();
-      fb.desired.positions = qc;
-      fb.desired.velocities = qdc;
       fb.desired.time_from_start = ros::Duration(std::max(0.0, t_k - start));
-      fb.actual.positions.assign(measured.data(), measured.data() + n);
-      fb.error.positions.resize(std::size_t(n));
-      for (int i = 0; i < n; ++i) fb.error.positions[std::size_t(i)] = qc[std::size_t(i)] - measured[i];
       server.publishFeedback(fb);
-      if (t_k >= traj.tolerance_end_s()) break;
     }
 
     const JointVector end = arm_q(arm);
-    const JointVector& last = traj.final_positions();
     for (int i = 0; i < n; ++i)
       if (goal_tol[std::size_t(i)] > 0.0 && std::abs(end[i] - last[i]) > goal_tol[std::size_t(i)])
         return abort(server, rec, Result::GOAL_TOLERANCE_VIOLATED,
@@ -226,11 +225,28 @@ struct RosSimRobot::Impl {
       std::this_thread::sleep_until(next);
       {
         std::lock_guard<std::mutex> lock(mutex);
-        servo->step(dt, r, v_ff, jammed);
+        const double t = ros_bridge::ros_now_s();
+        follower->update(t);
+        const auto servo_step = [&] {
+          return law->step(dt, q.data(), qdot.data(), q_next.data(), qdot_next.data(), follower->r().data(),
+                           follower->v_ff().data(), follower->tolerance().data());
+        };
+        if (servo_step() > 0) {  // an arm's goal aborts before this step: it holds
+          std::array<bool, kArms> before{follower->aborted(Arm::left), follower->aborted(Arm::right)};
+          std::string fault;
+          follower->check_path(t, q.data(), fault);
+          for (int a = 0; a < kArms; ++a)
+            if (follower->aborted(Arm(a)) && !before[std::size_t(a)]) path_fault[std::size_t(a)] = fault;
+          servo_step();
+        }
+        for (int i = 0; i < model.nq(); ++i)
+          if (jammed[std::size_t(i)]) q_next[i] = q[i], qdot_next[i] = 0.0;
+        q.swap(q_next);
+        qdot.swap(qdot_next);
         if (step % publish_every == 0)
           for (int i = 0; i < model.nq(); ++i) {
-            msg.position[std::size_t(i)] = servo->q()[i];
-            msg.velocity[std::size_t(i)] = servo->qdot()[i];
+            msg.position[std::size_t(i)] = q[i];
+            msg.velocity[std::size_t(i)] = qdot[i];
           }
       }
       if (step % publish_every == 0 && publishing) {
@@ -247,17 +263,17 @@ RosSimRobot::RosSimRobot(Model model, const RosSimRobotConfig& cfg, JointVector 
   Impl& m = *impl_;
   if (cfg.backend != "kinematic")
     throw Error("sim robot", "backend '" + cfg.backend + "' is not available (there is: kinematic)");
-  if (!(cfg.publish_hz > 0.0) || !(cfg.servo.jtas.rate_hz > 0.0))
-    throw Error("sim robot", "publish_hz and the JTAS rate must be positive");
+  if (!(cfg.publish_hz > 0.0)) throw Error("sim robot", "publish_hz must be positive");
   const int nq = m.model.nq();
   if (q0.size() == 0) {
     q0.resize(nq);
     for (int i = 0; i < nq; ++i) q0[i] = 0.5 * (m.model.limits(i).lower + m.model.limits(i).upper);
   }
   m.model.check_within_limits(q0, "sim robot: start pose");
-  m.servo = std::make_unique<sim::Servo>(m.model, cfg.servo, q0);
-  m.r.assign(q0.data(), q0.data() + nq);
-  m.v_ff.assign(std::size_t(nq), 0.0);
+  m.law = std::make_unique<ServoLaw>(m.model, cfg.servo, "sim robot");
+  m.follower = std::make_unique<TrajectoryFollower>(m.model, cfg.follower, q0);
+  m.q = q0;
+  m.qdot = m.q_next = m.qdot_next = JointVector::Zero(nq);
   m.jammed.assign(std::size_t(nq), 0);
 
   ros_bridge::ensure_node(cfg.node_name, cfg.connect_timeout_s);
@@ -303,7 +319,7 @@ void RosSimRobot::jam_joint(int joint, bool jammed) {
 
 JointVector RosSimRobot::q() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
-  return impl_->servo->q();
+  return impl_->q;
 }
 
 std::vector<SimGoalRecord> RosSimRobot::goals() const {

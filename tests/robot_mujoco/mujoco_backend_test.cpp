@@ -14,7 +14,7 @@
 namespace robodance::robot {
 namespace {
 
-constexpr Radians kReach = 0.05;  // MujocoConfig::reach_tolerance_rad
+constexpr Radians kReach = 0.05;  // FollowerConfig::reach_tolerance_rad
 
 Seconds four_beats(Bpm bpm) { return 4.0 * 60.0 / bpm; }
 

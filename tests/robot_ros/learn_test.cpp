@@ -96,7 +96,7 @@ class RosLearn : public ::testing::Test {
                                  double judge_early_s) const {
     const std::array<double, kArms> at_deadline = arm_errors(kin_cfg, s, a, window_s);
     const std::array<double, kArms> ros_judged = arm_errors(kin_cfg, s, a, window_s - judge_early_s);
-    const double tol = kin_cfg.reach_tolerance_rad;
+    const double tol = kin_cfg.follower.reach_tolerance_rad;
     for (int arm = 0; arm < kArms; ++arm) {
       const double k = at_deadline[std::size_t(arm)], r = ros_judged[std::size_t(arm)];
       EXPECT_EQ(k <= tol, r <= tol) << to_string(Arm(arm)) << " arm: " << k << " rad off at the deadline, " << r
@@ -120,7 +120,7 @@ TEST_F(RosLearn, SameTableAsTheKinematicBackend) {
   KinematicConfig kin_cfg;
   // The ROS backend accepts a start this close to the command's; with a short
   // settle the kinematic servos may still be converging their last microradians.
-  kin_cfg.from_tolerance_rad = ros_cfg.from_tolerance_rad;
+  kin_cfg.follower.from_tolerance_rad = ros_cfg.from_tolerance_rad;
   KinematicBackend kinematic(model_, kin_cfg);
   const learn::LearningResult want = learn::learn(kinematic, poses_, kBeat_s, q);
   ASSERT_EQ(want.rewards.size(), std::size_t(kMoves));

@@ -36,6 +36,7 @@
 
 #include "robodance/robot/backend.hpp"
 #include "robodance/robot/mujoco_model.hpp"
+#include "robodance/robot/follower.hpp"
 #include "robodance/robot/trajectory.hpp"
 
 namespace robodance::robot {
@@ -45,10 +46,7 @@ struct MujocoConfig {
   std::string urdf_path;                 ///< non-empty: simulate this URDF (MuJoCo's reader) instead of make_mjcf()
   double servo_bandwidth_hz = 5.0;       ///< w / 2 pi of each joint's PD servo
   double servo_damping_ratio = 1.0;      ///< zeta: critically damped, no overshoot at the pose
-  Radians reach_tolerance_rad = 0.05;    ///< as KinematicConfig
-  Radians from_tolerance_rad = 1e-6;     ///< as KinematicConfig
-  int goal_points = 11;                  ///< as KinematicConfig
-  JtasConfig jtas;
+  FollowerConfig follower;               ///< the trajectory server and the verdict, as every plant's
   /// Contacts shallower than this [m] do not count (MuJoCo reports touching
   /// pairs at distance 0; a graze of a tenth of a millimetre is numerical).
   double contact_depth_m = 1e-4;
@@ -91,10 +89,9 @@ class MujocoBackend final : public Backend {
 
  private:
   void advance_to(Seconds t_end, std::vector<JointSample>* trace, std::string& fault);
-  void update_command();
-  void check_path_tolerance(std::string& fault);
   void physics_step(double dt);
   void record_until(Seconds t, std::vector<JointSample>& trace);
+  void measured(std::vector<double>& q) const;
 
   const Model model_;
   const MujocoConfig cfg_;
@@ -104,17 +101,12 @@ class MujocoBackend final : public Backend {
   std::vector<int> extra_qadr_, extra_dadr_;  ///< hinge/slide joints not in the Model (URDF: head, fingers)
   std::vector<double> extra_hold_;
   std::vector<double> effort_;
-  std::array<int, kArms> arm_begin_{}, arm_end_{};
 
   // State (the physics state lives in d_).
   Seconds clock_s_ = 0.0;                 ///< exact clock (d_->time drifts by rounding)
   double record_hz_ = 0.0;
-  CommandedTrajectory active_;
-  bool has_active_ = false;
-  std::array<bool, kArms> aborted_{false, false};
-  JointVector hold_;
-  std::vector<double> r_, v_ff_;
-  long tick_ = -2;
+  std::unique_ptr<TrajectoryFollower> follower_;  ///< made once the model is compiled
+  std::vector<double> q_meas_;            ///< scratch: the Model joints' positions
   bool contact_ = false;
   std::string last_contact_;
   Seconds simulated_s_ = 0.0;

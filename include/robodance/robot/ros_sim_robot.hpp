@@ -17,9 +17,10 @@
 ///    arms hold where they are. Feedback goes out every tick, stamped with
 ///    the tick's time (the first one tells a client when the move began).
 ///  - /robot/joint_states (sensor_msgs/JointState, 100 Hz): both arms'
-///    joints, measured from the kinematic backend's servo model
-///    (kinematic_backend.hpp: velocity- and acceleration-limited position
-///    servos), stepped in real time.
+///    joints, measured from the kinematic backend's servo law (servo.hpp:
+///    velocity- and acceleration-limited position servos) following the one
+///    trajectory server of the simulated plants (follower.hpp), stepped in
+///    real time.
 /// Everything runs on its own threads; the constructor returns once serving.
 #pragma once
 #include <memory>
@@ -27,7 +28,8 @@
 #include <string>
 #include <vector>
 
-#include "robodance/robot/kinematic_backend.hpp"
+#include "robodance/robot/follower.hpp"
+#include "robodance/robot/servo.hpp"
 #include "robodance/robot/model.hpp"
 
 namespace robodance::robot {
@@ -39,9 +41,10 @@ struct RosSimRobotConfig {
   /// The servo model behind the joint states; "kinematic" is the one there is.
   std::string backend = "kinematic";
   double publish_hz = 100.0;  ///< /robot/joint_states rate
-  /// The servo (servo_hz, gains, accelerations) and the JTAS (rate_hz,
-  /// goal_time_s, path_tolerance_rad) of the kinematic backend.
-  KinematicConfig servo;
+  /// The servo law and the trajectory server of the kinematic backend
+  /// (servo.hpp, follower.hpp): the robot on ROS moves as it predicts.
+  ServoConfig servo;
+  FollowerConfig follower;
   Seconds connect_timeout_s = 5.0;  ///< for the master
 };
 

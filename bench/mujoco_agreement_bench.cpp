@@ -4,6 +4,7 @@
 // (21 x 20 = 420), at three tempos, on both backends; and the physics speed.
 //   robodance_bench_mujoco_agreement [bpm ...]
 #include <chrono>
+#include <optional>
 #include <ctime>
 #include <cmath>
 #include <cstdio>
@@ -53,13 +54,14 @@ int main(int argc, char** argv) {
         ++moves;
         const robot::JointVector& qi = poses.poses[std::size_t(i)].q;
         const robot::JointVector& qj = poses.poses[std::size_t(j)].q;
-        robot::MoveCommand cmd;
+        std::optional<robot::MoveCommand> gated_cmd;
         try {
-          cmd = robot::make_move_command(model, qi, qj, 0.0, move_s);
+          gated_cmd.emplace(robot::make_move_command(model, qi, qj, 0.0, move_s));
         } catch (const Error&) {
           ++gated;  // the gate refuses it for both backends alike
           continue;
         }
+        const robot::MoveCommand& cmd = *gated_cmd;
         ++executed;
         kin.go_to(qi);
         sim.go_to(qi);

@@ -34,26 +34,12 @@ std::unique_ptr<robot::Backend> make_backend(const std::string& name, const robo
 
 std::unique_ptr<robot::Backend> make_backend(const std::string& name) { return make_backend(name, robot::baxter()); }
 
-Seconds move_margin_s(robot::Backend& backend) {
-#ifdef ROBODANCE_HAVE_ROS
-  if (auto* ros = dynamic_cast<robot::RosBackend*>(&backend)) return ros->settle_s();
-#else
-  (void)backend;
-#endif
-  return 0.0;
-}
+Seconds move_margin_s(robot::Backend& backend) { return backend.settle_s(); }
 
 bool tie_real_time_clock(robot::Backend& backend, std::function<Seconds()> clock_s) {
-#ifdef ROBODANCE_HAVE_ROS
-  if (auto* ros = dynamic_cast<robot::RosBackend*>(&backend)) {
-    ros->set_clock(std::move(clock_s));
-    return true;
-  }
-#else
-  (void)backend;
-  (void)clock_s;
-#endif
-  return false;
+  if (!backend.real_time()) return false;
+  backend.set_clock(std::move(clock_s));
+  return true;
 }
 
 std::string backend_names() {

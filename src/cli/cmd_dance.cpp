@@ -132,7 +132,7 @@ void run_learn(const LearnOptions& o) {
 // time) starts when the room hears t.
 class PlayAlong final : public robot::Backend {
  public:
-  PlayAlong(robot::RosBackend& ros, audio::Player& player) : ros_(ros), player_(player) {}
+  PlayAlong(robot::Backend& ros, audio::Player& player) : ros_(ros), player_(player) {}
   std::string name() const override { return ros_.name(); }
   const robot::Model& model() const override { return ros_.model(); }
   robot::JointVector observe() override { return ros_.observe(); }
@@ -147,9 +147,12 @@ class PlayAlong final : public robot::Backend {
     player_.stop();
   }
   void set_recording(double hz) override { ros_.set_recording(hz); }
+  bool real_time() const override { return true; }
+  Seconds settle_s() const override { return ros_.settle_s(); }
+  void set_clock(std::function<Seconds()> clock_s) override { ros_.set_clock(std::move(clock_s)); }
 
  private:
-  robot::RosBackend& ros_;
+  robot::Backend& ros_;
   audio::Player& player_;
 };
 #endif
@@ -164,12 +167,12 @@ void run_dance(const DanceOptions& o) {
   if (o.play) {
     // Learning on the real robot takes real time: 1000 moves is most of an hour.
     if (o.q_file.empty()) throw Error("--play", "needs a learned table (--q q.json from 'robodance learn')");
-    auto* ros = dynamic_cast<robot::RosBackend*>(backend.get());
-    if (!ros) throw Error("--play", "needs --backend ros: the '" + o.backend + "' backend dances faster than the music");
+    if (!backend->real_time())
+      throw Error("--play", "needs --backend ros: the '" + o.backend + "' backend dances faster than the music");
     audio::PlaybackConfig pc;
     pc.device = o.audio_device;
     player = std::make_unique<audio::Player>(o.file, pc);
-    along = std::make_unique<PlayAlong>(*ros, *player);
+    along = std::make_unique<PlayAlong>(*backend, *player);
     dancer = along.get();
   }
 #else

@@ -163,16 +163,15 @@ Choreography choreograph(robot::Backend& backend, const robot::PoseSet& poses, c
         return robot::fits_in(model, q, poses.poses[std::size_t(a)].q, duration - cfg.move_margin_s, cfg.command);
       });
     for (int a : candidates) {
-      const robot::JointVector& target = poses.poses[std::size_t(a)].q;
-      if (paths.check(q, target, robot::move_profiles(model, q, target, duration, cfg.command))) continue;  // refused
-      const robot::MoveCommand cmd = robot::make_move_command(model, q, target, move.start_s, duration, cfg.command, paths);
-      robot::MoveResult res = backend.execute(cmd);
+      learn::MoveRecord rec =
+          learn::play_move(backend, q, poses.poses[std::size_t(a)].q, move.start_s, duration, cfg.command, paths);
+      if (rec.refused()) continue;  // the gate refuses this path from here: the next best pose
       move.held = false;
       move.to = a;
-      move.outcome = learn::outcome_of(res);
-      move.fault = res.fault;
-      out.trace.insert(out.trace.end(), std::make_move_iterator(res.trace.begin()),
-                       std::make_move_iterator(res.trace.end()));
+      move.outcome = rec.outcome;
+      move.fault = rec.result.fault;
+      out.trace.insert(out.trace.end(), std::make_move_iterator(rec.result.trace.begin()),
+                       std::make_move_iterator(rec.result.trace.end()));
       break;
     }
     if (move.held) {

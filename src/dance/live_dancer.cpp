@@ -213,9 +213,9 @@ std::optional<LiveMove> LiveDancer::on_beat(const LiveBeat& beat, const std::vec
   if (d.moves > 0 && start_s > d.deadline_s + 1e-9) {
     const robot::JointVector here = d.backend.observe();
     try {
-      const robot::MoveCommand hold =
-          robot::make_move_command(d.backend.model(), here, here, d.deadline_s, start_s - d.deadline_s, d.gate(), d.memo);
-      hold_trace = d.backend.execute(hold).trace;
+      learn::MoveRecord hold = learn::play_move(d.backend, here, here, d.deadline_s, start_s - d.deadline_s, d.gate(), d.memo);
+      if (hold.refused()) throw Error("the arms rest in contact", hold.refused_by->first + " / " + hold.refused_by->second);
+      hold_trace = std::move(hold.result.trace);
       d.deadline_s = start_s;
     } catch (const Error& e) {
       for (LiveListener* l : listeners) l->on_warning(beat.known_at_s, std::string("live dance: cannot hold: ") + e.what());
@@ -237,15 +237,14 @@ std::optional<LiveMove> LiveDancer::on_beat(const LiveBeat& beat, const std::vec
   });
   for (int a : d.order) {
     if (a == s) continue;
-    robot::MoveCommand cmd;
-    try {
-      // The same gate the tables were learned behind: the user's margins.
-      cmd = robot::make_move_command(d.backend.model(), from, d.poses.poses[std::size_t(a)].q, start_s, duration_s,
-                                     d.gate(), d.memo);
-    } catch (const Error&) {
-      continue;  // the gate refuses this path from here: the next best pose
-    }
-    const robot::MoveResult res = d.backend.execute(cmd);
+    // The same gate the tables were learned behind: the user's margins. Only
+    // a colliding path is a refusal (the next best pose); any other fault of
+    // the gate or the backend stops the dance.
+    learn::MoveRecord rec =
+        learn::play_move(d.backend, from, d.poses.poses[std::size_t(a)].q, start_s, duration_s, d.gate(), d.memo);
+    if (rec.refused()) continue;
+    const robot::MoveCommand& cmd = *rec.command;
+    robot::MoveResult& res = rec.result;
     LiveMove m;
     m.index = d.moves++;
     m.beat_s = beat.time_s;
@@ -258,7 +257,7 @@ std::optional<LiveMove> LiveDancer::on_beat(const LiveBeat& beat, const std::vec
     m.from_pose = d.poses.poses[std::size_t(s)].name;
     m.to_pose = d.poses.poses[std::size_t(a)].name;
     m.reached = res.reached;
-    m.reward = learn::reward_of(learn::outcome_of(res));
+    m.reward = rec.reward;
     m.scheduled_at_s = beat.known_at_s;
     m.target = cmd.target;
     m.trace = std::move(hold_trace);  // the hold before it, then the move

@@ -38,31 +38,6 @@ void check_config(const QLearningConfig& cfg, const robot::PoseSet& poses, const
 
 }  // namespace
 
-const char* to_string(Outcome o) {
-  switch (o) {
-    case Outcome::both: return "both";
-    case Outcome::one: return "one";
-    case Outcome::neither: return "neither";
-    case Outcome::contact: return "contact";
-    case Outcome::refused: return "refused";
-  }
-  return "?";
-}
-
-Outcome outcome_of(const robot::MoveResult& r) {
-  if (r.contact) return Outcome::contact;
-  const int n = int(r.reached[0]) + int(r.reached[1]);
-  return n == 2 ? Outcome::both : n == 1 ? Outcome::one : Outcome::neither;
-}
-
-double reward_of(Outcome o) {
-  switch (o) {
-    case Outcome::both: return 2.0;
-    case Outcome::one: return 1.0;
-    default: return -1.0;
-  }
-}
-
 double LearningResult::mean_reward() const {
   return rewards.empty() ? 0.0 : std::accumulate(rewards.begin(), rewards.end(), 0.0) / double(rewards.size());
 }
@@ -162,16 +137,9 @@ LearningResult learn(robot::Backend& backend, const robot::PoseSet& poses, Secon
       const robot::JointVector from = at_pose ? poses.poses[std::size_t(s)].q : backend.observe();
       const Seconds stamp = at_pose ? t_stamp : t_deadline;
       const robot::JointVector& target = poses.poses[std::size_t(a)].q;
-      if (paths.check(from, target, robot::move_profiles(model, from, target, window, cfg.command))) {
-        // The gate would refuse it (a colliding path): never executed, -1, the arms stay.
-        ++out.refused_moves;
-        break;
-      }
-      // Anything else the gate refuses is an error, not a reward.
-      const robot::MoveCommand cmd = robot::make_move_command(model, from, target, stamp, window, cfg.command, paths);
-      robot::MoveResult res;
+      std::optional<MoveRecord> played;
       try {
-        res = backend.execute(cmd);
+        played.emplace(play_move(backend, from, target, stamp, window, cfg.command, paths));
       } catch (const Error&) {
         if (!at_pose || retried) throw;
         // The arms were not at rest on the pose when the move was due: take it
@@ -181,7 +149,15 @@ LearningResult learn(robot::Backend& backend, const robot::PoseSet& poses, Secon
         ++out.unsettled_moves;
         continue;
       }
-      outcome = outcome_of(res);
+      const MoveRecord& rec = *played;
+      if (rec.refused()) {
+        // A colliding path: never executed, -1, the arms stay.
+        ++out.refused_moves;
+        break;
+      }
+      const robot::MoveCommand& cmd = *rec.command;
+      const robot::MoveResult& res = rec.result;
+      outcome = rec.outcome;
       t_deadline = cmd.start_s + window;
       if (cfg.settle && res.fault.empty() && !res.contact) {
         at_pose = true;

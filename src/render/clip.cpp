@@ -3,6 +3,7 @@
 
 #include "robodance/dance/video.hpp"
 #include "robodance/error.hpp"
+#include "robodance/learn/move.hpp"
 
 namespace robodance::dance {
 namespace {
@@ -40,20 +41,18 @@ MotionClip resimulate_clip(robot::MujocoBackend& sim, const Choreography& c, con
   add_moves(clip, c);
   sim.set_recording(record_hz);
   sim.go_to(poses.poses[std::size_t(start_pose)].q);
+  const robot::CommandConfig gate;
+  robot::PathMemo paths(sim.model(), gate.collision);
   for (const DanceMove& m : c.moves) {
     const int to = poses.index_of(m.to_name);
     if (to < 0) throw Error("video", "pose '" + m.to_name + "' of the choreography is not in the pose set");
     if (m.held || m.start_s < sim.now() - 1e-9) continue;
-    robot::MoveCommand cmd;
-    try {
-      cmd = robot::make_move_command(sim.model(), sim.observe(), poses.poses[std::size_t(to)].q, m.start_s,
-                                     m.end_s - m.start_s);
-    } catch (const Error&) {
-      continue;  // from where the physics left the arms the path touches: hold, as the dance would
-    }
-    robot::MoveResult r = sim.execute(cmd);
-    clip.motion.insert(clip.motion.end(), std::make_move_iterator(r.trace.begin()),
-                       std::make_move_iterator(r.trace.end()));
+    // From where the physics left the arms the path may touch: the gate
+    // refuses it and the arms hold, as the dance would.
+    learn::MoveRecord rec = learn::play_move(sim, sim.observe(), poses.poses[std::size_t(to)].q, m.start_s,
+                                             m.end_s - m.start_s, gate, paths);
+    clip.motion.insert(clip.motion.end(), std::make_move_iterator(rec.result.trace.begin()),
+                       std::make_move_iterator(rec.result.trace.end()));
   }
   if (clip.motion.empty()) clip.motion.push_back({0.0, sim.observe()});
   return clip;

@@ -8,6 +8,15 @@
 #include "robodance/error.hpp"
 
 namespace robodance::robot {
+
+// The one door to MoveCommand's constructor (backend.hpp).
+struct MoveCommandFactory {
+  static MoveCommand make(JointVector target, Seconds start_s, Seconds duration_s, JointVector from,
+                          std::array<Seconds, kArms> profile_s) {
+    return MoveCommand(std::move(target), start_s, duration_s, std::move(from), profile_s);
+  }
+};
+
 namespace {
 
 const char* const kWhat = "move command";
@@ -67,12 +76,8 @@ MoveCommand make_checked(const Model& model, const JointVector& from, const Join
     throw Error(kWhat, m.str());
   }
   check_velocity_limits(model, cfg);
-  MoveCommand cmd;
-  cmd.target = target;
-  cmd.from = from;
-  cmd.start_s = start_s;
-  cmd.duration_s = duration_s;
-  cmd.profile_s = move_profiles(model, from, target, duration_s, cfg);
+  const MoveCommand cmd = MoveCommandFactory::make(target, start_s, duration_s, from,
+                                                   move_profiles(model, from, target, duration_s, cfg));
   if (const std::optional<Contact>& c = path_check(cmd.profile_s); c) throw Error(kWhat, describe(*c));
   return cmd;
 }

@@ -152,9 +152,10 @@ TEST(KinematicBackend, RefusesCommandsFromThePastOrFromElsewhere) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("left_j0"), std::string::npos) << e.what();
   }
-  MoveCommand wrong = make_move_command(m, b.observe(), small_q(0, 0, 0, 0), 1.0, 1.0);
-  wrong.target = JointVector::Zero(3);
-  EXPECT_THROW(b.execute(wrong), Error);
+  // A command can only come from the gate; one made for another robot has the wrong size.
+  const Model other = baxter();
+  const JointVector rest = baxter_poses().poses[0].q;
+  EXPECT_THROW(b.execute(make_move_command(other, rest, rest, 1.0, 1.0)), Error);
   EXPECT_THROW(b.go_to(small_q(0, 3.0, 0, 0)), Error);
 }
 

@@ -4,11 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
+
 #include "robodance/error.hpp"
 #include "robodance/robot/collision.hpp"
 #include "robodance/robot/command.hpp"
 #include "robodance/robot/kinematic_backend.hpp"
 #include "robodance/robot/poses.hpp"
+#include "robot/small_model.hpp"
 #include "support/test_support.hpp"
 
 namespace robodance::robot {
@@ -94,19 +97,18 @@ TEST_F(MujocoBackendTest, MissesAPoseTooFarForTheTempo) {
 }
 
 TEST_F(MujocoBackendTest, ACollidingMoveIsAContact) {
-  // The left wrist swung into the torso (the gate would refuse this move, so
-  // the command is built by hand: the physics must see what the gate foresees).
+  // The left wrist swung into the torso. The gate refuses this move; a gate
+  // told to let capsules overlap by a metre lets it through (commands come
+  // only from the gate), and the physics must see what the gate foresaw.
   JointVector target = pose("home");
   target.head(4) << 1.08833, -0.322317, 2.32796, 2.08601;
   ASSERT_TRUE(find_collision(model, target, {.margin_m = 0.0}).has_value());
   EXPECT_THROW(make_move_command(model, pose("home"), target, 0.0, 2.5), Error);
   sim.go_to(pose("home"));
-  MoveCommand cmd;
-  cmd.target = target;
-  cmd.from = pose("home");
-  cmd.start_s = 0.0;
-  cmd.duration_s = 2.5;
-  cmd.profile_s = {2.5, 2.5};
+  CommandConfig blind;
+  blind.collision.margin_m = -1.0;
+  const MoveCommand cmd = make_move_command(model, pose("home"), target, 0.0, 3.5, blind);
+  ASSERT_EQ(cmd.profile_s[0], 3.5);  // within the velocity rule
   const MoveResult r = sim.execute(cmd);
   EXPECT_TRUE(r.contact);
   EXPECT_EQ(paper_reward(r), -1);
@@ -120,14 +122,13 @@ TEST_F(MujocoBackendTest, ACollidingMoveIsAContact) {
 
 TEST_F(MujocoBackendTest, RefusesWhatTheKinematicBackendRefuses) {
   sim.go_to(pose("home"));
-  MoveCommand cmd = make_move_command(model, sim.observe(), pose("arms_up"), 1.0, 2.0);
-  sim.execute(cmd);  // the clock is now 3 s
-  cmd.from = sim.observe();
-  EXPECT_THROW(sim.execute(cmd), Error);  // starts at 1 s: in the past
-  MoveCommand other = make_move_command(model, pose("home"), pose("arms_out"), 5.0, 2.0);
+  sim.execute(make_move_command(model, sim.observe(), pose("arms_up"), 1.0, 2.0));  // the clock is now 3 s
+  EXPECT_THROW(sim.execute(make_move_command(model, sim.observe(), pose("arms_out"), 1.0, 2.0)), Error);  // in the past
+  const MoveCommand other = make_move_command(model, pose("home"), pose("arms_out"), 5.0, 2.0);
   EXPECT_THROW(sim.execute(other), Error);  // checked from home, the arms are up
-  other.target.resize(3);
-  EXPECT_THROW(sim.execute(other), Error);
+  // A command can only come from the gate; one made for another robot has the wrong size.
+  const Model small = test::small_model();
+  EXPECT_THROW(sim.execute(make_move_command(small, JointVector::Zero(small.nq()), JointVector::Zero(small.nq()), 5.0, 2.0)), Error);
 }
 
 TEST_F(MujocoBackendTest, AgreesWithTheKinematicBackendOnAFixedSetOfMoves) {
@@ -139,12 +140,13 @@ TEST_F(MujocoBackendTest, AgreesWithTheKinematicBackendOnAFixedSetOfMoves) {
   int compared = 0;
   for (Bpm bpm : {80.0, 150.0})
     for (const auto& [a, b] : moves) {
-      MoveCommand cmd;
+      std::optional<MoveCommand> gated;
       try {
-        cmd = make_move_command(model, pose(a), pose(b), 0.0, four_beats(bpm));
+        gated.emplace(make_move_command(model, pose(a), pose(b), 0.0, four_beats(bpm)));
       } catch (const Error&) {
         continue;  // the gate refuses it for both backends
       }
+      const MoveCommand& cmd = *gated;
       kin.go_to(pose(a));
       sim.go_to(pose(a));
       const MoveResult rk = kin.execute(cmd), rs = sim.execute(cmd);

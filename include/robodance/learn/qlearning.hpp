@@ -46,6 +46,7 @@
 #include <random>
 #include <vector>
 
+#include "robodance/learn/move.hpp"
 #include "robodance/learn/qtable.hpp"
 #include "robodance/robot/backend.hpp"
 #include "robodance/robot/command.hpp"
@@ -74,11 +75,6 @@ struct QLearningConfig {
   bool prefetch_paths = true;
 };
 
-/// What happened in one move, and its reward.
-enum class Outcome { both, one, neither, contact, refused };
-const char* to_string(Outcome o);
-Outcome outcome_of(const robot::MoveResult& r);
-double reward_of(Outcome o);   ///< +2, +1, -1, -1, -1
 
 /// Per (state, action) pair: how its moves went.
 struct TransitionStats {

@@ -6,28 +6,40 @@
 /// (robot/command.hpp), before any backend sees it.
 #pragma once
 #include <array>
+#include <functional>
 #include <string>
 #include <vector>
 
+#include "robodance/error.hpp"
 #include "robodance/robot/model.hpp"
 
 namespace robodance::robot {
 
 /// One move of the dance: from wherever the arms are to `target`, starting at
 /// `start_s` (a beat, on the backend's clock) and due at start_s + duration_s
-/// (4 beats). Built only by make_move_command() (command.hpp), which checks it.
+/// (4 beats). Made only by make_move_command() (command.hpp), which checks
+/// it, and immutable after: a backend never sees a command the gate did not pass.
 struct MoveCommand {
-  JointVector target;       ///< [rad] (model.nq())
-  Seconds start_s = 0.0;
-  Seconds duration_s = 0.0;
+  const JointVector target;       ///< [rad] (model.nq())
+  const Seconds start_s = 0.0;
+  const Seconds duration_s = 0.0;
   /// The measured position the command was checked from [rad] (model.nq()):
   /// its collision check holds for this start only, so a backend refuses the
   /// command when the arms are elsewhere.
-  JointVector from;
+  const JointVector from;
   /// Length of each arm's commanded motion [s] (one JTAS goal per arm):
   /// duration_s, or longer when the velocity rule slowed that arm's goal (the
   /// arm then arrives after the deadline; command.hpp).
-  std::array<Seconds, kArms> profile_s{0.0, 0.0};
+  const std::array<Seconds, kArms> profile_s{0.0, 0.0};
+
+  MoveCommand(const MoveCommand&) = default;
+  MoveCommand& operator=(const MoveCommand&) = delete;
+
+ private:
+  friend struct MoveCommandFactory;  // command.cpp, behind make_move_command()
+  MoveCommand(JointVector target_, Seconds start, Seconds duration, JointVector from_,
+              std::array<Seconds, kArms> profile)
+      : target(std::move(target_)), start_s(start), duration_s(duration), from(std::move(from_)), profile_s(profile) {}
 };
 
 struct JointSample {
@@ -63,6 +75,20 @@ class Backend {
   virtual void stop() = 0;
   /// Record the measured motion at `hz` into MoveResult::trace (0: off).
   virtual void set_recording(double hz) = 0;
+
+  /// Whether moves take real time (the real robot): a simulator computes
+  /// them as fast as it can, on its commands' own clock.
+  virtual bool real_time() const { return false; }
+  /// The part of each move's duration the backend cannot give the arms (a
+  /// real robot's latency and settling, RosBackend); 0 for a simulator.
+  virtual Seconds settle_s() const { return 0.0; }
+  /// Ties the clock of a real-time backend to `clock_s` (the music's, so a
+  /// move stamped at a track time starts when that time is heard). A
+  /// simulator has no clock to tie: Error.
+  virtual void set_clock(std::function<Seconds()> clock_s) {
+    (void)clock_s;
+    throw Error(name() + " backend", "runs on its commands' own clock; only a real-time backend follows another");
+  }
 };
 
 }  // namespace robodance::robot

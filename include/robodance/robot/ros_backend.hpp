@@ -150,10 +150,11 @@ class RosBackend final : public Backend {
   /// go_to(), which clears it; it is called on the thread calling execute().
   /// The clock standing still for clock_timeout_s while a move waits on it
   /// (the music stopped) is a fault, like any other.
-  void set_clock(std::function<Seconds()> track_time_s);
+  void set_clock(std::function<Seconds()> track_time_s) override;
   /// Time from a goal's stamp to the end of its profile at the longest,
   /// the part of each move's duration the goal may not use (see step 2).
-  Seconds settle_s() const;
+  Seconds settle_s() const override;
+  bool real_time() const override { return true; }
   /// Non-empty once the backend has stopped for a fault: why.
   std::string fault() const;
   RosStats stats() const;

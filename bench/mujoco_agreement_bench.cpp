@@ -13,8 +13,8 @@
 #include "robodance/error.hpp"
 #include "robodance/robot/command.hpp"
 #include "robodance/robot/kinematic_backend.hpp"
-#include "robodance/robot/mujoco_backend.hpp"
 #include "robodance/robot/poses.hpp"
+#include "robodance/robot_mujoco/mujoco_backend.hpp"
 
 using namespace robodance;
 

@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "robodance/dance/video.hpp"
+#include "robodance/render/video.hpp"
 #include "robodance/robot/command.hpp"
 #include "robodance/robot/poses.hpp"
 

@@ -41,9 +41,9 @@ int main() {
 #include "robodance/robot/collision.hpp"
 #include "robodance/robot/command.hpp"
 #include "robodance/robot/poses.hpp"
-#include "robodance/robot/ros_backend.hpp"
-#include "robodance/robot/ros_node.hpp"
-#include "robodance/robot/ros_sim_robot.hpp"
+#include "robodance/robot_ros/ros_backend.hpp"
+#include "robodance/robot_ros/ros_node.hpp"
+#include "robodance/sim_robot/ros_sim_robot.hpp"
 
 extern char** environ;
 

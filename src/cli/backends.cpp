@@ -4,10 +4,10 @@
 #include "robodance/robot/kinematic_backend.hpp"
 #include "robodance/robot/model.hpp"
 #ifdef ROBODANCE_HAVE_ROS
-#include "robodance/robot/ros_backend.hpp"
+#include "robodance/robot_ros/ros_backend.hpp"
 #endif
 #ifdef ROBODANCE_HAVE_MUJOCO
-#include "robodance/robot/mujoco_backend.hpp"
+#include "robodance/robot_mujoco/mujoco_backend.hpp"
 #endif
 
 namespace robodance::cli {

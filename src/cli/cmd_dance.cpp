@@ -18,7 +18,7 @@
 #include "robodance/learn/qtable.hpp"
 #include "robodance/robot/poses.hpp"
 #ifdef ROBODANCE_HAVE_ROS
-#include "robodance/robot/ros_backend.hpp"
+#include "robodance/robot_ros/ros_backend.hpp"
 #endif
 
 namespace robodance::cli {

@@ -5,7 +5,7 @@
 
 #include "common.hpp"
 #ifdef ROBODANCE_HAVE_ROS
-#include "robodance/robot/ros_sim_robot.hpp"
+#include "robodance/sim_robot/ros_sim_robot.hpp"
 #endif
 
 namespace robodance::cli {

@@ -11,8 +11,8 @@
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
 #ifdef ROBODANCE_HAVE_MUJOCO
-#include "robodance/dance/video.hpp"
-#include "robodance/robot/mujoco_backend.hpp"
+#include "robodance/render/video.hpp"
+#include "robodance/robot_mujoco/mujoco_backend.hpp"
 #endif
 
 namespace robodance::cli {

@@ -9,8 +9,8 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "robodance/dance/clip.hpp"
 #include "robodance/dance/live.hpp"
-#include "robodance/dance/video.hpp"
 #include "robodance/error.hpp"
 
 namespace robodance::dance {

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "offscreen.hpp"
-#include "robodance/dance/video.hpp"
+#include "robodance/render/video.hpp"
 
 namespace robodance::render {
 

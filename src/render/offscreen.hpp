@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "robodance/robot/model.hpp"
-#include "robodance/robot/mujoco_model.hpp"
+#include "robodance/robot_mujoco/mujoco_model.hpp"
 
 namespace robodance::render {
 

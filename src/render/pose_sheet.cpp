@@ -3,8 +3,8 @@
 #include <cstring>
 
 #include "image.hpp"
-#include "robodance/dance/video.hpp"
 #include "robodance/error.hpp"
+#include "robodance/render/video.hpp"
 
 namespace robodance::dance {
 

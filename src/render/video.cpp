@@ -1,4 +1,4 @@
-#include "robodance/dance/video.hpp"
+#include "robodance/render/video.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,30 +9,6 @@
 #include "image.hpp"
 #include "robodance/error.hpp"
 #include "robodance/util/atomic_file.hpp"
-
-namespace robodance::dance {
-
-const std::string& pose_at(const MotionClip& clip, Seconds t_s) {
-  static const std::string kNone;
-  const auto it = std::upper_bound(clip.poses.begin(), clip.poses.end(), t_s,
-                                   [](Seconds t, const MotionClip::Label& l) { return t < l.from_s; });
-  return it == clip.poses.begin() ? kNone : std::prev(it)->pose;
-}
-
-robot::JointVector joints_at(const MotionClip& clip, Seconds t_s) {
-  const auto& m = clip.motion;
-  if (m.empty()) throw Error("video", "the clip has no recorded motion");
-  if (t_s <= m.front().t_s) return m.front().q;
-  if (t_s >= m.back().t_s) return m.back().q;
-  const auto it = std::upper_bound(m.begin(), m.end(), t_s,
-                                   [](Seconds t, const robot::JointSample& s) { return t < s.t_s; });
-  const robot::JointSample& b = *it;
-  const robot::JointSample& a = *std::prev(it);
-  const double f = b.t_s > a.t_s ? (t_s - a.t_s) / (b.t_s - a.t_s) : 0.0;
-  return (1.0 - f) * a.q + f * b.q;
-}
-
-}  // namespace robodance::dance
 
 namespace robodance::render {
 namespace {

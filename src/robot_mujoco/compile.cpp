@@ -14,7 +14,7 @@
 #include <sstream>
 
 #include "robodance/error.hpp"
-#include "robodance/robot/mujoco_model.hpp"
+#include "robodance/robot_mujoco/mujoco_model.hpp"
 #include "robot_groups.hpp"
 
 namespace robodance::robot {

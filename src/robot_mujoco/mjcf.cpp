@@ -8,7 +8,7 @@
 #include <numbers>
 #include <sstream>
 
-#include "robodance/robot/mujoco_model.hpp"
+#include "robodance/robot_mujoco/mujoco_model.hpp"
 
 namespace robodance::robot {
 namespace {

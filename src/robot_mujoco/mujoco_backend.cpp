@@ -1,4 +1,4 @@
-#include "robodance/robot/mujoco_backend.hpp"
+#include "robodance/robot_mujoco/mujoco_backend.hpp"
 
 #include <mujoco/mujoco.h>
 

@@ -1,6 +1,6 @@
 // The ROS 1 backend: Baxter's JTAS per arm, judged from /robot/joint_states.
 // The timeline of a move and the safety rules are in ros_backend.hpp.
-#include "robodance/robot/ros_backend.hpp"
+#include "robodance/robot_ros/ros_backend.hpp"
 
 #include <actionlib/client/simple_action_client.h>
 #include <ros/callback_queue.h>
@@ -16,8 +16,8 @@
 #include <thread>
 
 #include "robodance/error.hpp"
-#include "robodance/robot/ros_convert.hpp"
-#include "robodance/robot/ros_node.hpp"
+#include "robodance/robot_ros/ros_convert.hpp"
+#include "robodance/robot_ros/ros_node.hpp"
 
 namespace robodance::robot {
 

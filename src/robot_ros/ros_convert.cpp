@@ -1,5 +1,5 @@
 // Project types <-> ROS messages for the JTAS bridge.
-#include "robodance/robot/ros_convert.hpp"
+#include "robodance/robot_ros/ros_convert.hpp"
 
 #include <cmath>
 

@@ -1,5 +1,5 @@
 // The process's ROS node: started once, found through ROS_MASTER_URI.
-#include "robodance/robot/ros_node.hpp"
+#include "robodance/robot_ros/ros_node.hpp"
 
 #include <ros/master.h>
 #include <ros/ros.h>

@@ -2,7 +2,7 @@
 #include <csignal>
 #include <mutex>
 
-#include "robodance/robot/ros_node.hpp"
+#include "robodance/robot_ros/ros_node.hpp"
 
 namespace robodance::robot::ros_bridge {
 namespace {

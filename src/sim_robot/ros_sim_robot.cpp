@@ -1,6 +1,6 @@
 // The simulated Baxter on ROS: two JTAS action servers and the joint states
 // of a real-time servo model (ros_sim_robot.hpp).
-#include "robodance/robot/ros_sim_robot.hpp"
+#include "robodance/sim_robot/ros_sim_robot.hpp"
 
 #include <actionlib/server/simple_action_server.h>
 #include <ros/callback_queue.h>
@@ -16,9 +16,9 @@
 #include <thread>
 
 #include "robodance/error.hpp"
-#include "robodance/robot/ros_convert.hpp"
-#include "robodance/robot/ros_node.hpp"
 #include "robodance/robot/trajectory.hpp"
+#include "robodance/robot_ros/ros_convert.hpp"
+#include "robodance/robot_ros/ros_node.hpp"
 #include "servo.hpp"
 
 namespace robodance::robot {

@@ -15,8 +15,8 @@
 
 #include "robodance/audio/live_input.hpp"
 #include "robodance/audio/synth.hpp"
+#include "robodance/dance/clip.hpp"
 #include "robodance/dance/live.hpp"
-#include "robodance/dance/video.hpp"
 #include "robodance/error.hpp"
 #include "robodance/robot/kinematic_backend.hpp"
 #include "robodance/robot/poses.hpp"

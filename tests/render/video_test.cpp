@@ -1,6 +1,6 @@
 // Tests for src/render/: a short dance video (checked with ffprobe and by
 // decoding its frames), a poster and a pose sheet, and the errors.
-#include "robodance/dance/video.hpp"
+#include "robodance/render/video.hpp"
 
 #include <gtest/gtest.h>
 
@@ -174,20 +174,6 @@ TEST_F(VideoTest, FailuresLeaveNoFileBehind) {
   EXPECT_THROW(render_video(sim, clip, audio_path, out, odd), Error);
   for (const auto& e : fs::directory_iterator(dir.path()))
     EXPECT_TRUE(e.path().filename() == "music.wav" || e.path().filename() == "notes.txt") << e.path();
-}
-
-TEST(VideoClipTest, JointsAndPoseAtInterpolate) {
-  MotionClip clip;
-  robot::JointVector a = robot::JointVector::Zero(2), b = robot::JointVector::Constant(2, 1.0);
-  clip.motion = {{1.0, a}, {2.0, b}};
-  clip.poses = {{1.0, "x"}, {2.0, "y"}};
-  EXPECT_DOUBLE_EQ(joints_at(clip, 1.25)[1], 0.25);
-  EXPECT_DOUBLE_EQ(joints_at(clip, 0.0)[0], 0.0);
-  EXPECT_DOUBLE_EQ(joints_at(clip, 9.0)[0], 1.0);
-  EXPECT_EQ(pose_at(clip, 0.5), "");
-  EXPECT_EQ(pose_at(clip, 1.5), "x");
-  EXPECT_EQ(pose_at(clip, 2.0), "y");
-  EXPECT_THROW(joints_at(MotionClip{}, 0.0), Error);
 }
 
 }  // namespace

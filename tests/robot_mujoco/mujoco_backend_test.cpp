@@ -1,6 +1,6 @@
 // Tests for src/robot_mujoco/mujoco_backend.cpp: the physics backend reaches,
 // misses and collides where it should, and agrees with the kinematic backend.
-#include "robodance/robot/mujoco_backend.hpp"
+#include "robodance/robot_mujoco/mujoco_backend.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // Tests for src/robot_mujoco/mjcf.cpp and compile.cpp: the MJCF is the Model.
-#include "robodance/robot/mujoco_model.hpp"
+#include "robodance/robot_mujoco/mujoco_model.hpp"
 
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>

@@ -9,7 +9,7 @@
 #include "robodance/error.hpp"
 #include "robodance/robot/command.hpp"
 #include "robodance/robot/poses.hpp"
-#include "robodance/robot/ros_backend.hpp"
+#include "robodance/robot_ros/ros_backend.hpp"
 #include "ros_test_env.hpp"
 
 namespace {

@@ -34,8 +34,8 @@
 #include "robodance/robot/command.hpp"
 #include "robodance/robot/model.hpp"
 #include "robodance/robot/poses.hpp"
-#include "robodance/robot/ros_backend.hpp"
-#include "robodance/robot/ros_sim_robot.hpp"
+#include "robodance/robot_ros/ros_backend.hpp"
+#include "robodance/sim_robot/ros_sim_robot.hpp"
 
 extern char** environ;
 

@@ -65,7 +65,7 @@
 
 namespace robodance::dance {
 
-struct MotionClip;  // video.hpp
+struct MotionClip;  // clip.hpp
 
 // ---- Events ---------------------------------------------------------------
 
@@ -378,7 +378,7 @@ LiveLog read_live_log(const std::string& path);
 
 /// What render_video() draws for a logged session: the moves' recorded traces
 /// (LiveDanceConfig::record_hz), every beat, the poses and the last tempo.
-/// Include robodance/dance/video.hpp to use it.
+/// Include robodance/dance/clip.hpp to use it.
 MotionClip motion_clip(const LiveLog& log);
 
 }  // namespace robodance::dance

@@ -35,8 +35,8 @@
 #include <vector>
 
 #include "robodance/robot/backend.hpp"
-#include "robodance/robot/mujoco_model.hpp"
 #include "robodance/robot/trajectory.hpp"
+#include "robodance/robot_mujoco/mujoco_model.hpp"
 
 namespace robodance::robot {
 

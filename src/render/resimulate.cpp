@@ -1,43 +1,15 @@
-#include <algorithm>
-#include <cmath>
+#include <cstddef>
+#include <iterator>
 
-#include "robodance/dance/video.hpp"
 #include "robodance/error.hpp"
+#include "robodance/render/video.hpp"
 
 namespace robodance::dance {
-namespace {
-
-void add_moves(MotionClip& clip, const Choreography& c) {
-  clip.bpm = c.bpm;
-  clip.beats_per_move = std::max(1, c.beats_per_move);
-  clip.duration_s = c.duration_s;
-  for (const DanceMove& m : c.moves) {
-    clip.poses.push_back({m.start_s, m.to_name});
-    for (int k = 0; k < clip.beats_per_move; ++k)
-      clip.beats_s.push_back(m.start_s + (m.end_s - m.start_s) * k / clip.beats_per_move);
-  }
-  if (!c.moves.empty()) clip.beats_s.push_back(c.moves.back().end_s);
-  std::sort(clip.beats_s.begin(), clip.beats_s.end());
-  clip.beats_s.erase(std::unique(clip.beats_s.begin(), clip.beats_s.end(),
-                                 [](Seconds a, Seconds b) { return std::abs(a - b) < 1e-6; }),
-                     clip.beats_s.end());
-}
-
-}  // namespace
-
-MotionClip clip_from(const Choreography& c) {
-  if (c.trace.empty()) throw Error("video", "the choreography has no recorded trace (re-simulate it)");
-  MotionClip clip;
-  clip.motion = c.trace;
-  add_moves(clip, c);
-  return clip;
-}
 
 MotionClip resimulate_clip(robot::MujocoBackend& sim, const Choreography& c, const robot::PoseSet& poses,
                            int start_pose, double record_hz) {
   if (start_pose < 0 || start_pose >= poses.size()) throw Error("video", "start pose out of range");
-  MotionClip clip;
-  add_moves(clip, c);
+  MotionClip clip = clip_moves(c);
   sim.set_recording(record_hz);
   sim.go_to(poses.poses[std::size_t(start_pose)].q);
   for (const DanceMove& m : c.moves) {

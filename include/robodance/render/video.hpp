@@ -20,9 +20,10 @@
 #include <vector>
 
 #include "robodance/dance/choreography.hpp"
+#include "robodance/dance/clip.hpp"
 #include "robodance/robot/backend.hpp"
-#include "robodance/robot/mujoco_backend.hpp"
 #include "robodance/robot/poses.hpp"
+#include "robodance/robot_mujoco/mujoco_backend.hpp"
 #include "robodance/units.hpp"
 
 namespace robodance::dance {
@@ -39,26 +40,6 @@ struct VideoConfig {
   std::string title;                ///< shown with the captions (e.g. the song's name)
   std::string ffmpeg = "ffmpeg";    ///< program to run (looked up in PATH)
 };
-
-/// What a video shows: the measured motion and the beat grid.
-struct MotionClip {
-  std::vector<robot::JointSample> motion;  ///< the backend's recorded trace, times increasing
-  std::vector<Seconds> beats_s;            ///< every beat of the music
-  struct Label {
-    Seconds from_s = 0.0;                  ///< the pose is shown from here (a move's start)
-    std::string pose;
-  };
-  std::vector<Label> poses;                ///< times increasing
-  Bpm bpm = 0.0;
-  int beats_per_move = 4;                  ///< the beat-of-the-move boxes
-  Seconds duration_s = 0.0;                ///< 0: to the end of the motion
-};
-
-/// The clip of a danced choreography: its recorded trace, the beats of its
-/// moves (each move's start, the beats between, evenly spaced, and its
-/// deadline), each move's target pose from its start. Throws Error when the
-/// choreography has no trace (use resimulate_clip).
-MotionClip clip_from(const Choreography& c);
 
 /// The choreography danced again on `sim` (physics), recorded at `record_hz`:
 /// from the start pose `poses.poses[start_pose]` at 0 s, every move's command
@@ -91,11 +72,5 @@ struct PoseSheetConfig {
 /// and named under it, as a PNG.
 void render_pose_sheet(const robot::MujocoBackend& sim, const robot::PoseSet& poses, const std::string& png_path,
                        const PoseSheetConfig& cfg = {});
-
-/// The pose shown at t_s (the last label at or before t_s; "" before the first).
-const std::string& pose_at(const MotionClip& clip, Seconds t_s);
-/// The measured joints at t_s, linearly interpolated in the trace (held
-/// before the first and after the last sample). Throws Error for an empty trace.
-robot::JointVector joints_at(const MotionClip& clip, Seconds t_s);
 
 }  // namespace robodance::dance

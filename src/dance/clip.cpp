@@ -1,0 +1,55 @@
+#include "robodance/dance/clip.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "robodance/error.hpp"
+
+namespace robodance::dance {
+
+MotionClip clip_moves(const Choreography& c) {
+  MotionClip clip;
+  clip.bpm = c.bpm;
+  clip.beats_per_move = std::max(1, c.beats_per_move);
+  clip.duration_s = c.duration_s;
+  for (const DanceMove& m : c.moves) {
+    clip.poses.push_back({m.start_s, m.to_name});
+    for (int k = 0; k < clip.beats_per_move; ++k)
+      clip.beats_s.push_back(m.start_s + (m.end_s - m.start_s) * k / clip.beats_per_move);
+  }
+  if (!c.moves.empty()) clip.beats_s.push_back(c.moves.back().end_s);
+  std::sort(clip.beats_s.begin(), clip.beats_s.end());
+  clip.beats_s.erase(std::unique(clip.beats_s.begin(), clip.beats_s.end(),
+                                 [](Seconds a, Seconds b) { return std::abs(a - b) < 1e-6; }),
+                     clip.beats_s.end());
+  return clip;
+}
+
+MotionClip clip_from(const Choreography& c) {
+  if (c.trace.empty()) throw Error("video", "the choreography has no recorded trace (re-simulate it)");
+  MotionClip clip = clip_moves(c);
+  clip.motion = c.trace;
+  return clip;
+}
+
+const std::string& pose_at(const MotionClip& clip, Seconds t_s) {
+  static const std::string kNone;
+  const auto it = std::upper_bound(clip.poses.begin(), clip.poses.end(), t_s,
+                                   [](Seconds t, const MotionClip::Label& l) { return t < l.from_s; });
+  return it == clip.poses.begin() ? kNone : std::prev(it)->pose;
+}
+
+robot::JointVector joints_at(const MotionClip& clip, Seconds t_s) {
+  const auto& m = clip.motion;
+  if (m.empty()) throw Error("video", "the clip has no recorded motion");
+  if (t_s <= m.front().t_s) return m.front().q;
+  if (t_s >= m.back().t_s) return m.back().q;
+  const auto it = std::upper_bound(m.begin(), m.end(), t_s,
+                                   [](Seconds t, const robot::JointSample& s) { return t < s.t_s; });
+  const robot::JointSample& b = *it;
+  const robot::JointSample& a = *std::prev(it);
+  const double f = b.t_s > a.t_s ? (t_s - a.t_s) / (b.t_s - a.t_s) : 0.0;
+  return (1.0 - f) * a.q + f * b.q;
+}
+
+}  // namespace robodance::dance

@@ -5,7 +5,17 @@ include(CMakePackageConfigHelpers)
 install(TARGETS robodance_core ${ROBODANCE_CORE_LAYERS} robodance_warnings EXPORT robodanceTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS robodance RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY include/robodance DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# The headers of the installed layers only (each its own folder) and the
+# top-level ones they all share: the optional backends (MuJoCo, ROS, video)
+# are not installed, so neither are their headers.
+file(GLOB ROBODANCE_SHARED_HEADERS include/robodance/*.hpp)
+install(FILES ${ROBODANCE_SHARED_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/robodance)
+foreach(layer ${ROBODANCE_CORE_LAYERS})
+  string(REGEX REPLACE "^robodance_" "" dir ${layer})
+  if(IS_DIRECTORY ${PROJECT_SOURCE_DIR}/include/robodance/${dir})
+    install(DIRECTORY include/robodance/${dir} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/robodance)
+  endif()
+endforeach()
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/robodance/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/robodance)
 install(EXPORT robodanceTargets NAMESPACE robodance:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/robodance)
 configure_package_config_file(cmake/robodanceConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/robodanceConfig.cmake

@@ -2,7 +2,10 @@
 #   util -> audio -> beat -> robot -> learn -> dance   (cli/ is the command on top)
 # (util: the few helpers every layer shares, such as atomic file writes)
 # Each layer links only the layers below it, so an include of a higher layer
-# fails to link: the layering is enforced by the build, not by review.
+# fails to link: the layering is enforced by the build, not by review. One
+# that still links (header-only, or both linked into the program) fails the
+# test layering.NoUpwardIncludes (scripts/check_layers.py, which holds the
+# same table of who links whom: change both together).
 function(robodance_layer name)
   cmake_parse_arguments(L "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${name}/*.cpp)

@@ -62,3 +62,14 @@ foreach(src ${ROBODANCE_TESTS})
   endif()
   gtest_discover_tests(${target} TEST_PREFIX "${layer}." DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# The layering (scripts/check_layers.py): no source or header of src/ and
+# include/ includes a layer its library does not link; and the check, on a
+# planted tree with one upward include, fails saying so.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME layering.NoUpwardIncludes
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_layers.py --root ${PROJECT_SOURCE_DIR})
+add_test(NAME layering.CheckFailsOnUpwardInclude
+         COMMAND ${CMAKE_COMMAND} -DPYTHON=${Python3_EXECUTABLE}
+                 -DSCRIPT=${PROJECT_SOURCE_DIR}/scripts/check_layers.py
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/layering_planted -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_fails.cmake)

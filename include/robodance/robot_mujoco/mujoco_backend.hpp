@@ -35,9 +35,9 @@
 #include <vector>
 
 #include "robodance/robot/backend.hpp"
-#include "robodance/robot/mujoco_model.hpp"
 #include "robodance/robot/follower.hpp"
 #include "robodance/robot/trajectory.hpp"
+#include "robodance/robot_mujoco/mujoco_model.hpp"
 
 namespace robodance::robot {
 

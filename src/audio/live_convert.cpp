@@ -1,5 +1,5 @@
-// MonoConverter: the mixing and resampling MonoStream does for a file, for
-// blocks that arrive one at a time from a live source.
+// MonoConverter: the mixing and resampling for blocks that arrive one at a
+// time from a live source, and for MonoStream's decoded blocks from a file.
 #include <samplerate.h>
 
 #include <cmath>

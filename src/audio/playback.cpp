@@ -1,18 +1,16 @@
 // Playback on a PortAudio output device with a track clock (playback.hpp).
 #include "robodance/audio/playback.hpp"
 
-#include <fcntl.h>
 #include <portaudio.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
-#include <cctype>
 #include <chrono>
-#include <cstdio>
+#include <optional>
 #include <thread>
 #include <vector>
 
+#include "portaudio_util.hpp"
 #include "robodance/error.hpp"
 
 namespace robodance::audio {
@@ -20,73 +18,11 @@ namespace {
 
 constexpr const char* kWhat = "audio output";
 
-// ALSA prints its probing of absent cards to stderr while PortAudio starts;
-// the user gets our one-line error instead.
-class QuietStderr {
- public:
-  QuietStderr() {
-    std::fflush(stderr);
-    saved_ = ::dup(2);
-    const int null = ::open("/dev/null", O_WRONLY);
-    if (saved_ >= 0 && null >= 0) ::dup2(null, 2);
-    if (null >= 0) ::close(null);
-  }
-  ~QuietStderr() {
-    if (saved_ < 0) return;
-    std::fflush(stderr);
-    ::dup2(saved_, 2);
-    ::close(saved_);
-  }
-  QuietStderr(const QuietStderr&) = delete;
-  QuietStderr& operator=(const QuietStderr&) = delete;
-
- private:
-  int saved_ = -1;
-};
-
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return s;
-}
-
-std::vector<PaDeviceIndex> output_devices() {
-  std::vector<PaDeviceIndex> out;
-  const PaDeviceIndex n = Pa_GetDeviceCount();
-  for (PaDeviceIndex i = 0; i < n; ++i)
-    if (const PaDeviceInfo* d = Pa_GetDeviceInfo(i); d && d->maxOutputChannels > 0) out.push_back(i);
-  return out;
-}
-
-std::string available() {
-  std::string s;
-  for (PaDeviceIndex i : output_devices()) {
-    char buf[320];
-    const PaDeviceInfo* d = Pa_GetDeviceInfo(i);
-    std::snprintf(buf, sizeof buf, "%d: %s (%d channels, %.0f Hz)", int(i), d->name, d->maxOutputChannels,
-                  d->defaultSampleRate);
-    s += (s.empty() ? "" : "; ") + std::string(buf);
-  }
-  return s.empty() ? std::string("none") : s;
-}
+using pa::Direction;
+using pa::QuietStderr;
 
 PaDeviceIndex find_device(const std::string& want) {
-  const auto outputs = output_devices();
-  if (want.empty()) {
-    const PaDeviceIndex d = Pa_GetDefaultOutputDevice();
-    if (d == paNoDevice || outputs.empty())
-      throw Error(kWhat, "no output device (PortAudio sees " + std::to_string(std::max(0, int(Pa_GetDeviceCount()))) +
-                             " devices, none with output channels): no sound card to play the music on");
-    return d;
-  }
-  if (std::all_of(want.begin(), want.end(), [](unsigned char c) { return std::isdigit(c); })) {
-    const int i = std::stoi(want);
-    if (std::find(outputs.begin(), outputs.end(), PaDeviceIndex(i)) != outputs.end()) return PaDeviceIndex(i);
-  }
-  for (PaDeviceIndex i : outputs)
-    if (Pa_GetDeviceInfo(i)->name == want) return i;
-  for (PaDeviceIndex i : outputs)
-    if (lower(Pa_GetDeviceInfo(i)->name).find(lower(want)) != std::string::npos) return i;
-  throw Error(kWhat, "no output device matches '" + want + "' (have: " + available() + ")");
+  return pa::find_device(Direction::output, want, kWhat, "no output device", ": no sound card to play the music on");
 }
 
 // The file's rate when the device takes it, else the device's own.
@@ -105,7 +41,7 @@ int stream_rate(PaDeviceIndex dev, int channels, int file_rate) {
 
 struct Player::Impl {
   PlaybackConfig cfg;
-  bool pa_initialized = false;
+  std::optional<pa::Session> portaudio;  // Pa_Terminate after the stream is closed (~Impl)
   PaStream* stream = nullptr;
   std::string device;
   int channels = 1;
@@ -133,7 +69,6 @@ struct Player::Impl {
       Pa_CloseStream(stream);
     }
     if (feeder.joinable()) feeder.join();
-    if (pa_initialized) Pa_Terminate();
   }
 
   void feed() {
@@ -196,12 +131,7 @@ Player::Player(const std::string& path, const PlaybackConfig& cfg) : impl_(std::
     const Decoder probe(path);  // the file's errors before the device's
     m.duration = probe.info().duration_s();
   }
-  {
-    QuietStderr quiet;
-    if (const PaError e = Pa_Initialize(); e != paNoError)
-      throw Error(kWhat, std::string("cannot start PortAudio (") + Pa_GetErrorText(e) + ")");
-  }
-  m.pa_initialized = true;
+  m.portaudio.emplace(kWhat);
   const PaDeviceIndex dev = find_device(cfg.device);
   const PaDeviceInfo* info = Pa_GetDeviceInfo(dev);
   m.device = info->name;

@@ -1,7 +1,10 @@
 // Helpers every beat method shares (not installed): the one wording of a
-// config check, and the median the tempo figures are made of.
+// config check, the accent near a beat, and the median the tempo figures are
+// made of.
 #pragma once
 #include <algorithm>
+#include <cmath>
+#include <span>
 #include <sstream>
 #include <vector>
 
@@ -16,6 +19,16 @@ void require(bool ok, const char* component, const char* field, const char* rule
   std::ostringstream s;
   s << field << " must be " << rule << ", got " << got;
   throw Error(component, s.str());
+}
+
+/// The accent of `x` near `frame`: its maximum within +-w frames of the
+/// nearest frame (0 when none of them is inside x; x is >= 0).
+inline double accent(std::span<const float> x, double frame, int w) {
+  const long c = std::lround(frame);
+  double mx = 0.0;
+  for (long i = std::max(0L, c - w); i <= std::min(long(x.size()) - 1, c + w); ++i)
+    mx = std::max(mx, double(x[std::size_t(i)]));
+  return mx;
 }
 
 /// Median (the mean of the middle two for an even count); 0 when empty.

@@ -16,12 +16,7 @@ using detail::median;
 
 // The downbeat activation's peak near a beat (the two are trained apart and
 // may peak a frame apart).
-float peak_near(std::span<const float> a, double frame) {
-  const long c = std::lround(frame), n = long(a.size());
-  float best = 0.0f;
-  for (long i = std::max(0L, c - 2); i <= std::min(n - 1, c + 2); ++i) best = std::max(best, a[std::size_t(i)]);
-  return best;
-}
+float peak_near(std::span<const float> a, double frame) { return float(detail::accent(a, frame, 2)); }
 
 }  // namespace
 

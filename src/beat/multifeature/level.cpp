@@ -16,22 +16,11 @@
 #include <algorithm>
 #include <cmath>
 
+#include "../checks.hpp"
 #include "detail.hpp"
 
 namespace robodance::beat::detail {
 namespace {
-double accent(const std::vector<float>& x, double frame, int w) {
-  const long c = std::lround(frame);
-  double mx = 0.0;
-  for (long i = std::max(0L, c - w); i <= std::min(long(x.size()) - 1, c + w); ++i) mx = std::max(mx, double(x[i]));
-  return mx;
-}
-double accent(std::span<const float> x, double frame, int w) {
-  const long c = std::lround(frame);
-  double mx = 0.0;
-  for (long i = std::max(0L, c - w); i <= std::min(long(x.size()) - 1, c + w); ++i) mx = std::max(mx, double(x[i]));
-  return mx;
-}
 double ratio(double a, double b) { return std::max(a, b) / std::max(std::min(a, b), 1e-9); }
 }  // namespace
 

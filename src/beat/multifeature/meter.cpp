@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "../checks.hpp"
 #include "detail.hpp"
 
 namespace robodance::beat::detail {
@@ -41,12 +42,7 @@ MeterEstimate estimate_meter(const OnsetFeatures& f, std::span<const double> bea
   double mean = 0.0;
   for (float v : f.low) mean += v;
   mean = mean / double(f.frames()) + 1e-9;
-  for (double bf : beat_frames) {
-    const long c = std::lround(bf);
-    double mx = 0.0;
-    for (long i = std::max(0L, c - rules.accent_frames); i <= std::min(long(f.frames()) - 1, c + rules.accent_frames); ++i) mx = std::max(mx, double(f.low[i]));
-    a.push_back(mx / mean);
-  }
+  for (double bf : beat_frames) a.push_back(accent(f.low, bf, rules.accent_frames) / mean);
   const auto [c3, p3] = phase_contrast(a, 3);
   const auto [c4, p4] = phase_contrast(a, 4);
   // A 4/4 bar also splits in halves (kick on 1 and 3), which a 3/4 bar cannot.

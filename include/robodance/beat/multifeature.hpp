@@ -176,7 +176,6 @@ class MultifeatureOnset {
   void push_samples(std::span<const float> samples);
   void reserve(std::size_t frames);
   const OnsetFeatures& features() const;
-  OnsetFeatures take_features();  ///< moves the features out and resets
 
  private:
   struct Impl;

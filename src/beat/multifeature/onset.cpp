@@ -9,6 +9,7 @@
 #include "robodance/beat/multifeature.hpp"
 #include "robodance/beat/stft.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::beat {
 
@@ -122,9 +123,7 @@ MultifeatureOnset::MultifeatureOnset(MultifeatureOnset&&) noexcept = default;
 MultifeatureOnset& MultifeatureOnset::operator=(MultifeatureOnset&&) noexcept = default;
 
 void MultifeatureOnset::push(std::span<const float> hop) {
-  if (int(hop.size()) != impl_->cfg.hop)
-    throw Error("multifeature onset", "push needs exactly " + std::to_string(impl_->cfg.hop) + " samples, got " +
-                                          std::to_string(hop.size()));
+  util::check_size("multifeature onset", "push needs exactly", std::size_t(impl_->cfg.hop), hop.size(), "samples");
   impl_->push(hop);
 }
 
@@ -154,12 +153,5 @@ void MultifeatureOnset::reserve(std::size_t frames) {
 }
 
 const OnsetFeatures& MultifeatureOnset::features() const { return impl_->out; }
-
-OnsetFeatures MultifeatureOnset::take_features() {
-  OnsetFeatures f = std::move(impl_->out);
-  impl_ = std::make_unique<Impl>(impl_->cfg);
-  impl_->out.frame_rate_hz = f.frame_rate_hz;
-  return f;
-}
 
 }  // namespace robodance::beat

@@ -18,10 +18,8 @@
 ///      (by more than 2 sigma, consistently), the old hypothesis is dropped
 ///      and the new period becomes the context: tempo changes are followed.
 ///      A new hypothesis takes its phase from step 5 without the phase
-///      prior (the predicted beat is the old tempo's). Measured (bench/live.sh,
-///      6 changes): median re-lock 4.67 s -> 2.16 s (accel-02 5.03 s -> 0;
-///      the stepchange tracks unchanged); corpus F of `--method paper`
-///      0.847 -> 0.848 (score.py). No default changed. An extension for
+///      prior (the predicted beat is the old tempo's; measured in
+///      bench/MEASUREMENTS.md). An extension for
 ///      abrupt steps (DaviesConfig::fast_change) also compares the window's
 ///      two halves, so a step is followed in about 3 s instead of 4-7 s;
 ///   5. beat alignment: the onset function, weighted towards recent samples,
@@ -77,8 +75,7 @@ struct DaviesConfig {
   /// Analyses in a row whose general period must disagree with the context
   /// (by > 2 sigma) and agree among themselves before the hypothesis is
   /// replaced: a tempo change is followed about 1.5 s x change_frames after
-  /// the general state notices it. Measured: aubio's 3 follows a 100 -> 130
-  /// BPM step 1.5 s later (7.5 s instead of 6 s) for F +0.004 on the corpus.
+  /// the general state notices it. Measured: bench/MEASUREMENTS.md.
   int change_frames = 2;
   /// An extension of the paper for abrupt tempo steps. The rule above waits
   /// for the new tempo to win the whole 6 s window: 4-7 s after a 3:4 step,
@@ -95,27 +92,14 @@ struct DaviesConfig {
   /// a slower octave only when the signal agrees (the pulse's subdivision,
   /// ACF at p/2 over ACF at p, in the newest half is nearer the context's
   /// in the oldest half), since the ratio cannot tell 96 -> 144 BPM (72 at
-  /// double tempo) from 90 -> 140 BPM (a true step). Measured (bench/live.sh,
-  /// 16 tracks): stepchange re-lock 4.31 / 6.73 / inf s -> 2.49 / 2.24 /
-  /// 2.88 s (the double-tempo lock of stepchange-00 gone), accel tracks
-  /// still 0 s, median 2.16 -> 1.12 s, live F 0.844 -> 0.868; corpus F of
-  /// `--method paper` 0.848 -> 0.873 (bench/beat_accuracy.sh). Without the
-  /// octave rule stepchange-00 still never re-locks; with the ratio alone
-  /// 90 -> 140 is tracked at 70; without the agreement check the paper's
-  /// rule switched waltz-00 wrongly (F -0.009).
+  /// double tempo) from 90 -> 140 BPM (a true step). Measured: bench/MEASUREMENTS.md.
   /// false: the paper's rule alone.
   bool fast_change = true;
-  /// See fast_change. Measured (before change_support and the octave check):
-  /// 0.65..0.8 equal on the corpus; 0.5 left a
-  /// synthesised 96 -> 72 BPM step 5 s to re-lock (the old period's 4th comb
-  /// harmonic, one bar, is the new period's 3rd); 0.3 undid the stepchange-00/01 fix.
+  /// See fast_change. Measured: bench/MEASUREMENTS.md.
   double change_drop = 0.7;
   /// See fast_change: the least ACF of the newest half (over its lag 0) at
-  /// the new period for the half-window rule. A half that still mixes both
-  /// tempi has no clear period (a 100 -> 130 BPM step read 83 BPM at 0.11,
-  /// then 130 as its octave 65); a clean half has 0.45-0.95. Measured: 0 fails
-  /// that step (tests/dance/live_test.cpp), 0.15..0.2 equal (corpus F 0.873),
-  /// 0.25..0.3 corpus F 0.863, 0.5 stepchange-00 re-locks in 4.98 s.
+  /// the new period for the half-window rule (a half that still mixes both
+  /// tempi has no clear period). Measured: bench/MEASUREMENTS.md.
   double change_support = 0.2;
   /// The general periods "agree" (consistent_frames, change_frames) when they
   /// span at most this x context_sigma_s, i.e. lie within +-1 sigma.
@@ -130,10 +114,8 @@ struct DaviesConfig {
   /// Meter (3 or 4): the ACF at multiples of the period is read as its
   /// largest value within +-this many lags (meter_from_acf).
   int meter_peak_lags = 2;
-  /// Half-life of the recency weighting of beat alignment (measured). Davies (and aubio)
-  /// use one 120 BPM period, 0.5 s; on the development corpus that gives
-  /// F 0.74 against 0.85 at 2 s (flat from 1.5 s up): with 0.5 s one
-  /// syncopated hit near the end of the window decides the phase.
+  /// Half-life of the recency weighting of beat alignment (Davies and aubio:
+  /// one 120 BPM period, 0.5 s). Measured: bench/MEASUREMENTS.md.
   Seconds alignment_half_life_s = 2.0;
   double min_beat_gap = 0.6;  ///< a predicted beat closer than this x period to the last one is a duplicate
   bool rectified_onset = false;  ///< push_audio: Dixon's rectified complex domain

@@ -8,6 +8,7 @@
 #include "robodance/audio/decoder.hpp"
 #include "robodance/audio/live_input.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::audio {
 namespace {
@@ -21,7 +22,7 @@ MonoConverter::MonoConverter(std::string name, int in_rate, int channels, int ou
   if (out_rate < kMinSampleRate || out_rate > kMaxSampleRate)
     throw Error(name_, "analysis sample rate " + std::to_string(out_rate) + " Hz is outside 8..192 kHz");
   if (channels < 1) throw Error(name_, "no channels");
-  if (max_frames < 1) throw Error(name_, "block size must be >= 1 frame");
+  if (max_frames < 1) util::field_error(name_, "block size", ">= 1 frame", max_frames);
   mono_.resize(max_frames);
   if (in_rate == out_rate) return;
   ratio_ = double(out_rate) / in_rate;

@@ -7,6 +7,7 @@
 #include "robodance/audio/decoder.hpp"
 #include "robodance/audio/live_input.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::audio {
 namespace {
@@ -68,7 +69,8 @@ class FilePlayer final : public PushSource {
 }  // namespace
 
 std::unique_ptr<LiveSource> open_file_at_speed(const std::string& path, double speed, const LiveConfig& cfg) {
-  if (!(speed >= 0.0) || speed > 1000.0) throw Error(path, "playback speed must be 0 (as fast as possible) or in (0, 1000]");
+  if (!(speed >= 0.0) || speed > 1000.0)
+    util::field_error(path, "playback speed", "0 (as fast as possible) or in (0, 1000]", speed);
   return std::make_unique<FilePlayer>(Decoder(path), speed, cfg);
 }
 

@@ -14,6 +14,7 @@
 #include "robodance/audio/decoder.hpp"
 #include "robodance/audio/live_input.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::audio {
 namespace {
@@ -268,7 +269,7 @@ std::unique_ptr<LiveSource> open_pipe(int fd, const std::string& name, const std
     if (raw->sample_rate < kMinSampleRate || raw->sample_rate > kMaxSampleRate)
       throw Error(name, "raw PCM sample rate " + std::to_string(raw->sample_rate) + " Hz is outside 8..192 kHz");
     if (raw->channels < 1 || raw->channels > 64)
-      throw Error(name, "raw PCM channels must be 1..64, got " + std::to_string(raw->channels));
+      util::field_error(name, "raw PCM channels", "1..64", raw->channels);
     const Sample s = raw->encoding == RawEncoding::s16le ? Sample::s16 : Sample::f32;
     format.kind = "raw";
     format.sample_rate = raw->sample_rate;

@@ -6,19 +6,17 @@
 #include "robodance/audio/decoder.hpp"
 #include "robodance/audio/live_input.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::audio {
 
 void LiveConfig::validate() const {
-  auto bad = [](const std::string& field, const std::string& must, double got) {
-    char v[32];
-    std::snprintf(v, sizeof v, "%g", got);
-    throw Error("live input", field + " must be " + must + ", got " + v);
-  };
-  if (sample_rate < kMinSampleRate || sample_rate > kMaxSampleRate) bad("sample_rate", "8000..192000", sample_rate);
-  if (block_frames < 16 || block_frames > 65536) bad("block_frames", "16..65536", double(block_frames));
-  if (!(timeout_s > 0.0) || timeout_s > 3600.0) bad("timeout_s", "in (0, 3600]", timeout_s);
-  if (!(buffer_s > 0.0) || buffer_s > 600.0) bad("buffer_s", "in (0, 600]", buffer_s);
+  constexpr util::Checks check{"live input"};
+  if (sample_rate < kMinSampleRate || sample_rate > kMaxSampleRate)
+    check.fail("sample_rate", "8000..192000", sample_rate);
+  if (block_frames < 16 || block_frames > 65536) check.fail("block_frames", "16..65536", block_frames);
+  if (!(timeout_s > 0.0) || timeout_s > 3600.0) check.fail("timeout_s", "in (0, 3600]", timeout_s);
+  if (!(buffer_s > 0.0) || buffer_s > 600.0) check.fail("buffer_s", "in (0, 600]", buffer_s);
 }
 
 RawEncoding parse_raw_encoding(const std::string& name) {

@@ -5,6 +5,7 @@
 #include "robodance/audio/decoder.hpp"
 #include "robodance/audio/live_input.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::audio {
 
@@ -24,7 +25,7 @@ struct MonoStream::Impl {
     const Info& in = decoder.info();
     if (cfg.sample_rate < kMinSampleRate || cfg.sample_rate > kMaxSampleRate)
       throw Error(path, "analysis sample rate " + std::to_string(cfg.sample_rate) + " Hz is outside 8..192 kHz");
-    if (cfg.block_frames < 1) throw Error(path, "stream block_frames must be >= 1");
+    if (cfg.block_frames < 1) util::field_error(path, "stream block_frames", ">= 1", cfg.block_frames);
     channels = static_cast<std::size_t>(in.channels);
     interleaved.resize(cfg.block_frames * channels);
     converter = std::make_unique<MonoConverter>(in.path, in.sample_rate, in.channels, cfg.sample_rate, cfg.block_frames);

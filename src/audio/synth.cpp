@@ -8,10 +8,10 @@
 #include <cstdint>
 #include <numbers>
 #include <random>
-#include <sstream>
 #include <string>
 
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::audio {
 namespace {
@@ -20,32 +20,24 @@ constexpr double kTwoPi = 2.0 * std::numbers::pi;
 constexpr int kStepsPerBeat = 4;   // the arrangement's grid is sixteenth notes
 constexpr int kBarsPerPhrase = 4;  // one chord per bar, four chords a phrase
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-void require(bool ok, const std::string& problem) {
-  if (!ok) throw Error("synth", problem);
-}
+constexpr util::Checks require{"synth"};
 
 bool tempo_ok(double bpm) { return std::isfinite(bpm) && bpm >= 30.0 && bpm <= 300.0; }
 
 void validate(const SynthConfig& c) {
-  require(tempo_ok(c.bpm), "bpm must be in 30..300, got " + num(c.bpm));
+  require(tempo_ok(c.bpm), "bpm", "in 30..300", c.bpm);
   require(std::isfinite(c.duration_s) && c.duration_s > 0.0 && c.duration_s <= 3600.0,
-          "duration_s must be in (0, 3600], got " + num(c.duration_s));
+          "duration_s", "in (0, 3600]", c.duration_s);
   require(c.sample_rate >= 8000 && c.sample_rate <= 192000,
-          "sample_rate must be in 8000..192000 Hz, got " + std::to_string(c.sample_rate));
+          "sample_rate", "in 8000..192000 Hz", c.sample_rate);
   require(c.beats_per_bar >= 2 && c.beats_per_bar <= 12,
-          "beats_per_bar must be in 2..12, got " + std::to_string(c.beats_per_bar));
+          "beats_per_bar", "in 2..12", c.beats_per_bar);
   require(std::isfinite(c.first_beat_s) && c.first_beat_s >= 0.0 && c.first_beat_s < c.duration_s,
-          "first_beat_s must be in [0, duration_s), got " + num(c.first_beat_s));
-  require(c.bpm_end == 0.0 || tempo_ok(c.bpm_end), "bpm_end must be 0 or in 30..300, got " + num(c.bpm_end));
-  require(c.step_bpm == 0.0 || tempo_ok(c.step_bpm), "step_bpm must be 0 or in 30..300, got " + num(c.step_bpm));
-  require(std::isfinite(c.step_s) && c.step_s >= 0.0, "step_s must be >= 0, got " + num(c.step_s));
-  require(std::isfinite(c.peak) && c.peak > 0.0 && c.peak < 0.9, "peak must be in (0, 0.9), got " + num(c.peak));
+          "first_beat_s", "in [0, duration_s)", c.first_beat_s);
+  require(c.bpm_end == 0.0 || tempo_ok(c.bpm_end), "bpm_end", "0 or in 30..300", c.bpm_end);
+  require(c.step_bpm == 0.0 || tempo_ok(c.step_bpm), "step_bpm", "0 or in 30..300", c.step_bpm);
+  require(std::isfinite(c.step_s) && c.step_s >= 0.0, "step_s", ">= 0", c.step_s);
+  require(std::isfinite(c.peak) && c.peak > 0.0 && c.peak < 0.9, "peak", "in (0, 0.9)", c.peak);
 }
 
 // ---- randomness: std::mt19937 is specified bit for bit; the distributions are not.

@@ -1,25 +1,15 @@
-// Helpers every beat method shares (not installed): the one wording of a
-// config check, the accent near a beat, and the median the tempo figures are
-// made of.
+// Helpers every beat method shares (not installed): the accent near a beat
+// and the median the tempo figures are made of. (The config checks' wording
+// is util::require, robodance/util/check.hpp.)
 #pragma once
 #include <algorithm>
 #include <cmath>
 #include <span>
-#include <sstream>
 #include <vector>
 
-#include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::beat::detail {
-
-/// Throws Error("<component>: <field> must be <rule>, got <value>") unless ok.
-template <class T>
-void require(bool ok, const char* component, const char* field, const char* rule, T got) {
-  if (ok) return;
-  std::ostringstream s;
-  s << field << " must be " << rule << ", got " << got;
-  throw Error(component, s.str());
-}
 
 /// The accent of `x` near `frame`: its maximum within +-w frames of the
 /// nearest frame (0 when none of them is inside x; x is >= 0).

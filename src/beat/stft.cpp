@@ -6,8 +6,9 @@
 #include <cmath>
 #include <mutex>
 #include <numbers>
-#include <stdexcept>
 #include <string>
+
+#include "robodance/util/check.hpp"
 
 namespace robodance::beat {
 namespace {
@@ -29,11 +30,10 @@ struct Stft::Impl {
   std::vector<std::complex<float>> spectrum;
 
   explicit Impl(StftConfig c) : cfg(c) {
-    if (cfg.frame < 2 || cfg.frame % 2 != 0)
-      throw std::invalid_argument("stft: frame must be even and >= 2, got " + std::to_string(cfg.frame));
-    if (cfg.hop < 1 || cfg.hop > cfg.frame)
-      throw std::invalid_argument("stft: hop must be in 1..frame, got " + std::to_string(cfg.hop));
-    if (cfg.sample_rate < 1) throw std::invalid_argument("stft: sample rate must be positive");
+    constexpr util::Checks require{"stft"};
+    require(cfg.frame >= 2 && cfg.frame % 2 == 0, "frame", "even and >= 2", cfg.frame);
+    require(cfg.hop >= 1 && cfg.hop <= cfg.frame, "hop", "in 1..frame", cfg.hop);
+    require(cfg.sample_rate >= 1, "sample rate", "positive", cfg.sample_rate);
     window.resize(cfg.frame);
     // Periodic Hann: overlap-adds to a constant at hop = frame/2.
     for (int n = 0; n < cfg.frame; ++n)
@@ -65,9 +65,7 @@ void Stft::reset() { std::fill(impl_->ring.begin(), impl_->ring.end(), 0.0f); }
 std::span<const std::complex<float>> Stft::push(std::span<const float> hop) {
   Impl& s = *impl_;
   const int h = s.cfg.hop, n = s.cfg.frame;
-  if (static_cast<int>(hop.size()) != h)
-    throw std::invalid_argument("stft: push needs exactly " + std::to_string(h) + " samples, got " +
-                                std::to_string(hop.size()));
+  util::check_size("stft", "push needs exactly", std::size_t(h), hop.size(), "samples");
   std::copy(s.ring.begin() + h, s.ring.end(), s.ring.begin());
   std::copy(hop.begin(), hop.end(), s.ring.end() - h);
   for (int i = 0; i < n; ++i) s.in[i] = s.ring[i] * s.window[i];

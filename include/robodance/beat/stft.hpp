@@ -23,7 +23,7 @@ struct StftConfig {
 /// ends at sample (k+1)*hop. push() allocates nothing.
 class Stft {
  public:
-  explicit Stft(StftConfig cfg = {});   ///< throws std::invalid_argument on a bad config
+  explicit Stft(StftConfig cfg = {});   ///< throws robodance::Error("stft: <field> must be ..., got X") on a bad config
   ~Stft();
   Stft(const Stft&) = delete;
   Stft& operator=(const Stft&) = delete;

@@ -15,10 +15,7 @@
 
 namespace robodance::beat {
 namespace {
-template <class T>
-void require(bool ok, const char* field, const char* rule, T got) {
-  detail::require(ok, "beat dbn", field, rule, got);
-}
+constexpr util::Checks require{"beat dbn"};
 }  // namespace
 
 void BeatDbnConfig::validate() const {

@@ -9,6 +9,7 @@
 
 #include "network_weights.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::beat {
 namespace {
@@ -157,8 +158,7 @@ struct BeatNetworkStream::Impl {
   static void elu_vec(Eigen::VectorXf& v) { v = v.array().max(0.0f) + (v.array().min(0.0f).exp() - 1.0f); }
 
   Output push(std::span<const float> frame) {
-    if (int(frame.size()) != w.bands)
-      throw Error("beat network", "push needs " + std::to_string(w.bands) + " bands, got " + std::to_string(frame.size()));
+    util::check_size("beat network", "push needs", std::size_t(w.bands), frame.size(), "bands");
     x = (Eigen::Map<const Eigen::VectorXf>(frame.data(), w.bands) - w.in_mean).cwiseProduct(w.in_inv_std);
     input.push(x);
     h = w.conv0_b;

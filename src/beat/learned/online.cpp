@@ -8,6 +8,7 @@
 #include "dbn_model.hpp"
 #include "robodance/audio/decoder.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::beat {
 
@@ -90,15 +91,11 @@ int BeatDbnFilter::frames_to_next_beat() const { return impl_->m.interval[impl_-
 
 void LearnedTrackerConfig::validate() const {
   dbn.validate();
-  auto bad = [](const char* field, const char* rule, double got) {
-    std::ostringstream s;
-    s << field << " must be " << rule << ", got " << got;
-    throw Error("learned tracker", s.str());
-  };
-  if (!(announce_ahead_s >= 0.0 && announce_ahead_s <= 2.0)) bad("announce_ahead_s", "in 0..2 s", announce_ahead_s);
-  if (!(warmup_s >= 0.0 && warmup_s <= 60.0)) bad("warmup_s", "in 0..60 s", warmup_s);
-  if (!(min_confidence >= 0.0 && min_confidence <= 1.0)) bad("min_confidence", "in 0..1", min_confidence);
-  if (!(min_beat_gap > 0.0 && min_beat_gap < 1.0)) bad("min_beat_gap", "in (0, 1)", min_beat_gap);
+  constexpr util::Checks check{"learned tracker"};
+  if (!(announce_ahead_s >= 0.0 && announce_ahead_s <= 2.0)) check.fail("announce_ahead_s", "in 0..2 s", announce_ahead_s);
+  if (!(warmup_s >= 0.0 && warmup_s <= 60.0)) check.fail("warmup_s", "in 0..60 s", warmup_s);
+  if (!(min_confidence >= 0.0 && min_confidence <= 1.0)) check.fail("min_confidence", "in 0..1", min_confidence);
+  if (!(min_beat_gap > 0.0 && min_beat_gap < 1.0)) check.fail("min_beat_gap", "in (0, 1)", min_beat_gap);
 }
 
 struct LearnedTracker::Impl {
@@ -157,9 +154,7 @@ LearnedTracker& LearnedTracker::operator=(LearnedTracker&&) noexcept = default;
 int LearnedTracker::hop() const { return impl_->net->features().hop; }
 int LearnedTracker::sample_rate() const { return impl_->net->features().sample_rate; }
 std::span<const TrackedBeat> LearnedTracker::push_audio(std::span<const float> hop) {
-  if (int(hop.size()) != this->hop())
-    throw Error("learned tracker", "push needs exactly " + std::to_string(this->hop()) + " samples, got " +
-                                       std::to_string(hop.size()));
+  util::check_size("learned tracker", "push needs exactly", std::size_t(this->hop()), hop.size(), "samples");
   return impl_->push(hop);
 }
 std::span<const TrackedBeat> LearnedTracker::finish() {

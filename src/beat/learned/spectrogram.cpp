@@ -9,13 +9,11 @@
 #include "robodance/beat/stft.hpp"
 #include "../checks.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::beat {
 namespace {
-template <class T>
-void require(bool ok, const char* field, const char* rule, T got) {
-  detail::require(ok, "spectrogram", field, rule, got);
-}
+constexpr util::Checks require{"spectrogram"};
 }  // namespace
 
 void SpectrogramConfig::validate() const {
@@ -64,9 +62,7 @@ int LogSpectrogram::bands() const { return impl_->bank.bands; }
 const SpectrogramConfig& LogSpectrogram::config() const { return impl_->cfg; }
 
 std::span<const float> LogSpectrogram::push(std::span<const float> hop) {
-  if (int(hop.size()) != impl_->cfg.hop)
-    throw Error("spectrogram", "push needs exactly " + std::to_string(impl_->cfg.hop) + " samples, got " +
-                                   std::to_string(hop.size()));
+  util::check_size("spectrogram", "push needs exactly", std::size_t(impl_->cfg.hop), hop.size(), "samples");
   return impl_->push(hop);
 }
 

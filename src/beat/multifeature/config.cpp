@@ -10,10 +10,7 @@
 
 namespace robodance::beat {
 namespace {
-template <class T>
-void require(bool ok, const char* field, const char* rule, T got) {
-  detail::require(ok, "multifeature", field, rule, got);
-}
+constexpr util::Checks require{"multifeature"};
 bool finite_pos(double v) { return std::isfinite(v) && v > 0.0; }
 bool non_negative(double v) { return std::isfinite(v) && v >= 0.0; }
 }  // namespace

@@ -8,52 +8,48 @@
 
 #include "robodance/beat/tempo.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::beat {
 namespace {
 
-[[noreturn]] void bad(const std::string& field, const std::string& must, double got) {
-  std::string g = std::to_string(got);
-  if (g.find('.') != std::string::npos) g.erase(g.find_last_not_of('0') + 1);
-  if (!g.empty() && g.back() == '.') g.pop_back();
-  throw Error("davies", field + " must be " + must + ", got " + g);
-}
+constexpr util::Checks check{"davies"};
 
 constexpr double kNoBeat = -std::numeric_limits<double>::infinity();
 
 }  // namespace
 
 void DaviesConfig::validate() const {
-  if (sample_rate < 1) bad("sample_rate", "> 0", sample_rate);
-  if (hop < 1) bad("hop", ">= 1", hop);
-  if (frame < hop || frame % 2 != 0) bad("frame", "even and >= hop", frame);
-  if (window < 16) bad("window", ">= 16", window);
-  if (step < 1 || step > window) bad("step", "in 1..window", step);
-  if (harmonics < 1 || harmonics > 16) bad("harmonics", "in 1..16", harmonics);
-  if (!(rayleigh_bpm > 0.0) || !std::isfinite(rayleigh_bpm)) bad("rayleigh_bpm", "> 0", rayleigh_bpm);
-  if (!(min_bpm > 0.0) || !std::isfinite(min_bpm)) bad("min_bpm", "> 0", min_bpm);
-  if (!(max_bpm > min_bpm) || !std::isfinite(max_bpm)) bad("max_bpm", "> min_bpm", max_bpm);
-  if (period_of(max_bpm) < 2.0) bad("max_bpm", "a period of >= 2 onset samples", max_bpm);
-  if (period_of(min_bpm) > window / 2.0) bad("min_bpm", "a period of at most half the window", min_bpm);
-  if (!(threshold_window_s >= 0.0)) bad("threshold_window_s", ">= 0", threshold_window_s);
-  if (!(context_sigma_s > 0.0)) bad("context_sigma_s", "> 0", context_sigma_s);
-  if (consistent_frames < 1) bad("consistent_frames", ">= 1", consistent_frames);
-  if (change_frames < 1) bad("change_frames", ">= 1", change_frames);
-  if (!(change_drop > 0.0 && change_drop <= 1.0)) bad("change_drop", "in (0, 1]", change_drop);
-  if (!(change_support >= 0.0 && change_support <= 1.0)) bad("change_support", "in [0, 1]", change_support);
+  if (sample_rate < 1) check.fail("sample_rate", "> 0", sample_rate);
+  if (hop < 1) check.fail("hop", ">= 1", hop);
+  if (frame < hop || frame % 2 != 0) check.fail("frame", "even and >= hop", frame);
+  if (window < 16) check.fail("window", ">= 16", window);
+  if (step < 1 || step > window) check.fail("step", "in 1..window", step);
+  if (harmonics < 1 || harmonics > 16) check.fail("harmonics", "in 1..16", harmonics);
+  if (!(rayleigh_bpm > 0.0) || !std::isfinite(rayleigh_bpm)) check.fail("rayleigh_bpm", "> 0", rayleigh_bpm);
+  if (!(min_bpm > 0.0) || !std::isfinite(min_bpm)) check.fail("min_bpm", "> 0", min_bpm);
+  if (!(max_bpm > min_bpm) || !std::isfinite(max_bpm)) check.fail("max_bpm", "> min_bpm", max_bpm);
+  if (period_of(max_bpm) < 2.0) check.fail("max_bpm", "a period of >= 2 onset samples", max_bpm);
+  if (period_of(min_bpm) > window / 2.0) check.fail("min_bpm", "a period of at most half the window", min_bpm);
+  if (!(threshold_window_s >= 0.0)) check.fail("threshold_window_s", ">= 0", threshold_window_s);
+  if (!(context_sigma_s > 0.0)) check.fail("context_sigma_s", "> 0", context_sigma_s);
+  if (consistent_frames < 1) check.fail("consistent_frames", ">= 1", consistent_frames);
+  if (change_frames < 1) check.fail("change_frames", ">= 1", change_frames);
+  if (!(change_drop > 0.0 && change_drop <= 1.0)) check.fail("change_drop", "in (0, 1]", change_drop);
+  if (!(change_support >= 0.0 && change_support <= 1.0)) check.fail("change_support", "in [0, 1]", change_support);
   if (!(consistency_sigmas >= 0.0) || !std::isfinite(consistency_sigmas))
-    bad("consistency_sigmas", "finite and >= 0", consistency_sigmas);
-  if (!(change_sigmas >= 0.0) || !std::isfinite(change_sigmas)) bad("change_sigmas", "finite and >= 0", change_sigmas);
-  if (!(phase_sigma > 0.0)) bad("phase_sigma", "> 0", phase_sigma);
+    check.fail("consistency_sigmas", "finite and >= 0", consistency_sigmas);
+  if (!(change_sigmas >= 0.0) || !std::isfinite(change_sigmas)) check.fail("change_sigmas", "finite and >= 0", change_sigmas);
+  if (!(phase_sigma > 0.0)) check.fail("phase_sigma", "> 0", phase_sigma);
   if (!(phase_prior_periods >= 0.0) || !std::isfinite(phase_prior_periods))
-    bad("phase_prior_periods", "finite and >= 0", phase_prior_periods);
-  if (meter_peak_lags < 0 || meter_peak_lags > 16) bad("meter_peak_lags", "in 0..16", meter_peak_lags);
-  if (!(alignment_half_life_s > 0.0)) bad("alignment_half_life_s", "> 0", alignment_half_life_s);
-  if (!(min_beat_gap >= 0.0 && min_beat_gap < 1.0)) bad("min_beat_gap", "in [0, 1)", min_beat_gap);
-  if (!(silence_odf >= 0.0f)) bad("silence_odf", ">= 0", silence_odf);
+    check.fail("phase_prior_periods", "finite and >= 0", phase_prior_periods);
+  if (meter_peak_lags < 0 || meter_peak_lags > 16) check.fail("meter_peak_lags", "in 0..16", meter_peak_lags);
+  if (!(alignment_half_life_s > 0.0)) check.fail("alignment_half_life_s", "> 0", alignment_half_life_s);
+  if (!(min_beat_gap >= 0.0 && min_beat_gap < 1.0)) check.fail("min_beat_gap", "in [0, 1)", min_beat_gap);
+  if (!(silence_odf >= 0.0f)) check.fail("silence_odf", ">= 0", silence_odf);
   if (!std::isfinite(onset_latency_s) || std::abs(onset_latency_s) > 1.0)
-    bad("onset_latency_s", "finite and within +-1 s", onset_latency_s);
-  if (!std::isfinite(silence_db)) bad("silence_db", "finite", silence_db);
+    check.fail("onset_latency_s", "finite and within +-1 s", onset_latency_s);
+  if (!std::isfinite(silence_db)) check.fail("silence_db", "finite", silence_db);
 }
 
 struct DaviesTracker::Impl {
@@ -373,7 +369,7 @@ struct DaviesTracker::Impl {
 
   std::span<const TrackedBeat> push(float value) {
     if (!std::isfinite(value) || value < 0.0f)
-      throw Error("davies", "onset values must be finite and >= 0, got " + std::to_string(value));
+      check.fail("onset values", "finite and >= 0", value);
     out.clear();
     last_value = value;
     ring[head] = value;
@@ -402,8 +398,7 @@ std::span<const TrackedBeat> DaviesTracker::push_odf(float onset_value) { return
 std::span<const TrackedBeat> DaviesTracker::push_audio(std::span<const float> hop) {
   Impl& s = *impl_;
   if (static_cast<int>(hop.size()) != s.cfg.hop)
-    throw Error("davies", "push_audio needs exactly " + std::to_string(s.cfg.hop) + " samples, got " +
-                              std::to_string(hop.size()));
+    util::size_error("davies", "push_audio needs exactly", std::size_t(s.cfg.hop), hop.size(), "samples");
   const std::span<const std::complex<float>> spectrum = s.stft.push(hop);
   float value = s.onset.push(spectrum);
   // The level of the whole frame (the onset value describes all of it, not

@@ -4,11 +4,12 @@
 #include <string>
 
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::beat {
 
 void OnsetConfig::validate() const {
-  if (bins < 1) throw Error("onset", "bins must be >= 1, got " + std::to_string(bins));
+  if (bins < 1) util::field_error("onset", "bins", ">= 1", bins);
 }
 
 ComplexDomainOnset::ComplexDomainOnset(OnsetConfig cfg) : cfg_(cfg) {
@@ -25,9 +26,7 @@ void ComplexDomainOnset::reset() {
 }
 
 float ComplexDomainOnset::push(std::span<const std::complex<float>> spectrum) {
-  if (static_cast<int>(spectrum.size()) != cfg_.bins)
-    throw Error("onset", "push needs a spectrum of " + std::to_string(cfg_.bins) + " bins, got " +
-                             std::to_string(spectrum.size()));
+  util::check_size("onset", "push needs a spectrum of", std::size_t(cfg_.bins), spectrum.size(), "bins");
   double gamma = 0.0;
   for (int k = 0; k < cfg_.bins; ++k) {
     // Plain real arithmetic: std::complex's operator* and abs go through

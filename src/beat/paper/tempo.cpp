@@ -5,14 +5,13 @@
 #include <string>
 
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::beat {
 
 void adaptive_threshold(std::span<const float> odf, int half_width, std::span<float> out) {
-  if (out.size() != odf.size())
-    throw Error("adaptive_threshold", "output has " + std::to_string(out.size()) + " values, input " +
-                                          std::to_string(odf.size()));
-  if (half_width < 0) throw Error("adaptive_threshold", "half width must be >= 0, got " + std::to_string(half_width));
+  util::check_size("adaptive_threshold", "output needs", odf.size(), out.size(), "values (one per input value)");
+  if (half_width < 0) util::field_error("adaptive_threshold", "half width", ">= 0", half_width);
   const int n = static_cast<int>(odf.size());
   if (n == 0) return;
   // Running sum over the clipped window: O(N) whatever the width.
@@ -41,7 +40,7 @@ void unbiased_autocorrelation(std::span<const float> x, std::span<float> acf) {
 }
 
 void rayleigh_weighting(double beta, std::span<float> w) {
-  if (!(beta > 0.0)) throw Error("rayleigh_weighting", "beta must be > 0, got " + std::to_string(beta));
+  if (!(beta > 0.0)) util::field_error("rayleigh_weighting", "beta", "> 0", beta);
   for (std::size_t tau = 0; tau < w.size(); ++tau) {
     const double t = double(tau);
     w[tau] = static_cast<float>(t / (beta * beta) * std::exp(-t * t / (2.0 * beta * beta)));
@@ -49,7 +48,7 @@ void rayleigh_weighting(double beta, std::span<float> w) {
 }
 
 void gaussian_weighting(double centre, double sigma, std::span<float> w) {
-  if (!(sigma > 0.0)) throw Error("gaussian_weighting", "sigma must be > 0, got " + std::to_string(sigma));
+  if (!(sigma > 0.0)) util::field_error("gaussian_weighting", "sigma", "> 0", sigma);
   for (std::size_t i = 0; i < w.size(); ++i) {
     const double d = (double(i) - centre) / sigma;
     w[i] = static_cast<float>(std::exp(-0.5 * d * d));
@@ -57,16 +56,14 @@ void gaussian_weighting(double centre, double sigma, std::span<float> w) {
 }
 
 void recency_weighting(double half_life, std::span<float> w) {
-  if (!(half_life > 0.0)) throw Error("recency_weighting", "half life must be > 0, got " + std::to_string(half_life));
+  if (!(half_life > 0.0)) util::field_error("recency_weighting", "half life", "> 0", half_life);
   for (std::size_t a = 0; a < w.size(); ++a) w[a] = static_cast<float>(std::exp2(-double(a) / half_life));
 }
 
 void comb_filter_bank(std::span<const float> acf, int harmonics, std::span<const float> weight,
                       std::span<float> out) {
-  if (harmonics < 1) throw Error("comb_filter_bank", "harmonics must be >= 1, got " + std::to_string(harmonics));
-  if (weight.size() < out.size())
-    throw Error("comb_filter_bank", "weighting has " + std::to_string(weight.size()) + " values, need " +
-                                        std::to_string(out.size()));
+  if (harmonics < 1) util::field_error("comb_filter_bank", "harmonics", ">= 1", harmonics);
+  util::check_min_size("comb_filter_bank", "weighting needs at least", out.size(), weight.size(), "values");
   const int n = static_cast<int>(acf.size());
   if (!out.empty()) out[0] = 0.0f;
   for (int tau = 1; tau < static_cast<int>(out.size()); ++tau) {
@@ -116,8 +113,8 @@ double acf_near(std::span<const float> acf, double lag, int radius) {
 }  // namespace
 
 int meter_from_acf(std::span<const float> acf, double beat_period, int peak_lags) {
-  if (!(beat_period > 0.0)) throw Error("meter_from_acf", "beat period must be > 0, got " + std::to_string(beat_period));
-  if (peak_lags < 0) throw Error("meter_from_acf", "peak lags must be >= 0, got " + std::to_string(peak_lags));
+  if (!(beat_period > 0.0)) util::field_error("meter_from_acf", "beat period", "> 0", beat_period);
+  if (peak_lags < 0) util::field_error("meter_from_acf", "peak lags", ">= 0", peak_lags);
   // Bars of 3 repeat at 3 and 6 periods, bars of 4 at 4 (and 2, half a bar).
   // When 6 periods do not fit, compare 3 against 4 alone.
   const bool six_fits = 6.0 * beat_period + peak_lags < double(acf.size());
@@ -129,15 +126,12 @@ int meter_from_acf(std::span<const float> acf, double beat_period, int peak_lags
 
 int impulse_train_alignment(std::span<const float> odf, double period, std::span<const float> recency,
                             std::span<float> score) {
-  if (!(period >= 1.0)) throw Error("impulse_train_alignment", "period must be >= 1, got " + std::to_string(period));
+  if (!(period >= 1.0)) util::field_error("impulse_train_alignment", "period", ">= 1", period);
   const int n = static_cast<int>(odf.size());
-  if (recency.size() < odf.size())
-    throw Error("impulse_train_alignment", "recency weighting has " + std::to_string(recency.size()) +
-                                               " values, need " + std::to_string(n));
+  util::check_min_size("impulse_train_alignment", "recency weighting needs at least", odf.size(), recency.size(),
+                       "values");
   const int phases = static_cast<int>(std::ceil(period));
-  if (static_cast<int>(score.size()) < phases)
-    throw Error("impulse_train_alignment", "score has " + std::to_string(score.size()) + " values, need " +
-                                               std::to_string(phases));
+  util::check_min_size("impulse_train_alignment", "score needs at least", std::size_t(phases), score.size(), "values");
   for (int phi = 0; phi < phases; ++phi) {
     double s = 0.0;
     for (int k = 0;; ++k) {

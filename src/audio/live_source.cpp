@@ -1,12 +1,12 @@
 // LiveSource::next(): every source's frames through the one conversion path,
 // with lost audio put back as silence so stream time keeps wall time.
 #include <cstdio>
-#include <iostream>
 
 #include "robodance/audio/decoder.hpp"
 #include "robodance/audio/live_input.hpp"
 #include "robodance/error.hpp"
 #include "robodance/util/check.hpp"
+#include "robodance/util/warning.hpp"
 
 namespace robodance::audio {
 
@@ -42,7 +42,7 @@ void LiveSource::warn(const std::string& message) const {
   if (on_warning_)
     on_warning_(message);
   else
-    std::cerr << "robodance: " << message << "\n";
+    util::warn(message);
 }
 
 LiveStats LiveSource::stats() const {

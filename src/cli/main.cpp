@@ -3,12 +3,16 @@
 #include <CLI/CLI.hpp>
 
 #include <iostream>
+#include <string_view>
 
 #include "common.hpp"
 #include "video.hpp"
+#include "robodance/util/warning.hpp"
 #include "robodance/version.hpp"
 
 int main(int argc, char** argv) {
+  // The library's warnings: one line on stderr, as the command prints its errors.
+  robodance::util::set_warning_sink([](std::string_view message) { std::cerr << "robodance: " << message << "\n"; });
   CLI::App app{"robodance: a robot that learns to dance to any music.\n"
                "Beat extraction (STFT, onset function, Davies' tempo tracker) and Q-learning on a simulated Baxter."};
   app.set_version_flag("--version", std::string("robodance ") + robodance::kVersion);

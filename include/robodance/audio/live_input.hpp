@@ -148,7 +148,7 @@ class LiveSource {
   LiveStats stats() const;
   /// Called from next() (the consumer's thread) with a one-line message, e.g.
   /// "stdin: overrun: 46 ms of audio lost (the program fell behind the input)".
-  /// Without a handler the message goes to stderr prefixed "robodance: ".
+  /// Without a handler the message goes to util::warn() (util/warning.hpp).
   void set_warning_handler(std::function<void(const std::string&)> handler) { on_warning_ = std::move(handler); }
 
  protected:

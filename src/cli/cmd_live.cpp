@@ -96,9 +96,11 @@ void run_live(const LiveOptions& o) {
 
   // Console, log and dancer first: learning every band (--precompute) is
   // done before the input opens, while no audio waits.
-  dance::LiveConsole console(std::cout, o.format == "json" ? dance::LiveFormat::json : dance::LiveFormat::txt);
+  dance::LiveConsole console(std::cout, o.format == "json" ? dance::ConsoleFormat::json : dance::ConsoleFormat::txt);
   session.add_listener(&console);
   const std::string input_name = o.input == "-" ? "stdin" : o.input.empty() ? "default capture device" : o.input;
+  dance::LiveDanceConfig dance_cfg;
+  if (o.dance) dance_cfg.move_margin_s = move_margin_s(*backend);
   std::unique_ptr<dance::LiveLogWriter> log;
   if (!o.log.empty()) {
     dance::LiveLogHeader h;
@@ -106,6 +108,7 @@ void run_live(const LiveOptions& o) {
     h.input = input_name;
     h.sample_rate = in_cfg.sample_rate;
     h.backend = o.dance ? backend->name() : "";
+    h.beats_per_move = dance_cfg.learning.beats_per_move;
     if (poses) h.poses = poses->poses;
     h.started_unix_s = double(std::time(nullptr));
     log = std::make_unique<dance::LiveLogWriter>(o.log, h);
@@ -114,8 +117,6 @@ void run_live(const LiveOptions& o) {
   std::unique_ptr<dance::LiveDancer> dancer;
   dance::StreamClock stream_clock;
   if (o.dance) {
-    dance::LiveDanceConfig dance_cfg;
-    dance_cfg.move_margin_s = move_margin_s(*backend);
     dancer = std::make_unique<dance::LiveDancer>(*backend, *poses, dance_cfg);
     // A real robot runs on the stream's clock, its moves on a thread of their
     // own (each takes 4 beats of real time; the audio must not wait for it).

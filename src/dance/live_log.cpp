@@ -12,6 +12,7 @@
 #include "robodance/dance/clip.hpp"
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/warning.hpp"
 
 namespace robodance::dance {
 namespace {
@@ -126,11 +127,11 @@ std::string json_end(Seconds at_s, std::int64_t beats, int moves) {
 
 // ---- Console -------------------------------------------------------------
 
-LiveConsole::LiveConsole(std::ostream& out, LiveFormat format, bool show_moves)
+LiveConsole::LiveConsole(std::ostream& out, ConsoleFormat format, bool show_moves)
     : out_(out), format_(format), show_moves_(show_moves) {}
 
 void LiveConsole::on_beat(const LiveBeat& b) {
-  if (format_ == LiveFormat::json)
+  if (format_ == ConsoleFormat::json)
     out_ << json_line(b) << std::endl;
   else
     out_ << "beat   " << fmt("%9.3f s", b.time_s) << fmt("  %6.1f BPM", b.bpm) << fmt("  confidence %.2f", b.confidence)
@@ -138,7 +139,7 @@ void LiveConsole::on_beat(const LiveBeat& b) {
 }
 
 void LiveConsole::on_tempo(const LiveTempo& t) {
-  if (format_ == LiveFormat::json) {
+  if (format_ == ConsoleFormat::json) {
     out_ << json_line(t) << std::endl;
     return;
   }
@@ -150,7 +151,7 @@ void LiveConsole::on_tempo(const LiveTempo& t) {
 
 void LiveConsole::on_move(const LiveMove& m) {
   if (!show_moves_) return;
-  if (format_ == LiveFormat::json) {
+  if (format_ == ConsoleFormat::json) {
     out_ << json_line(m, false) << std::endl;
     return;
   }
@@ -163,7 +164,7 @@ void LiveConsole::on_move(const LiveMove& m) {
 
 void LiveConsole::on_learned(const LiveLearned& l) {
   if (!show_moves_) return;
-  if (format_ == LiveFormat::json) {
+  if (format_ == ConsoleFormat::json) {
     out_ << json_line(l) << std::endl;
     return;
   }
@@ -172,14 +173,14 @@ void LiveConsole::on_learned(const LiveLearned& l) {
 }
 
 void LiveConsole::on_warning(Seconds at_s, const std::string& message) {
-  if (format_ == LiveFormat::json)
+  if (format_ == ConsoleFormat::json)
     out_ << json_warning(at_s, message) << std::endl;
   else
-    std::cerr << "robodance: " << message << std::endl;
+    util::warn(message);  // beside the beats on stdout, as every warning of the program
 }
 
 void LiveConsole::on_end(Seconds at_s) {
-  if (format_ == LiveFormat::json) {
+  if (format_ == ConsoleFormat::json) {
     Json j;
     j["end"] = ms(at_s);
     out_ << j.dump() << std::endl;
@@ -200,6 +201,7 @@ LiveLogWriter::LiveLogWriter(const std::string& path, const LiveLogHeader& heade
   h["input"] = header.input;
   h["sample_rate"] = header.sample_rate;
   h["backend"] = header.backend;
+  h["beats_per_move"] = header.beats_per_move;
   h["started"] = header.started_unix_s > 0 ? header.started_unix_s : double(std::time(nullptr));
   Json poses = Json::array();
   for (const robot::Pose& p : header.poses) poses.push_back({{"name", p.name}, {"q", joints(p.q, 1e-9)}});
@@ -270,6 +272,8 @@ LiveLog read_live_log(const std::string& path) {
         log.header.input = h.value("input", "");
         log.header.sample_rate = h.value("sample_rate", 0);
         log.header.backend = h.value("backend", "");
+        log.header.beats_per_move = h.value("beats_per_move", 4);
+        if (log.header.beats_per_move < 1) throw Error(where, "beats_per_move must be >= 1");
         log.header.started_unix_s = h.value("started", 0.0);
         for (const Json& p : h.value("poses", Json::array()))
           log.header.poses.push_back({p.at("name").get<std::string>(), joints_of(p.at("q"))});
@@ -339,7 +343,7 @@ MotionClip motion_clip(const LiveLog& log) {
     clip.poses.push_back({m.start_s, m.to_pose});
   }
   clip.bpm = !log.tempo.empty() ? log.tempo.back().bpm : 0.0;
-  clip.beats_per_move = 4;
+  clip.beats_per_move = log.header.beats_per_move;
   clip.duration_s = log.end_s.value_or(0.0);
   return clip;
 }

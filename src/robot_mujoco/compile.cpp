@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "robodance/error.hpp"
+#include "robodance/util/warning.hpp"
 #include "robodance/robot_mujoco/mujoco_model.hpp"
 #include "robot_groups.hpp"
 
@@ -56,11 +57,12 @@ class TempFile {
 };
 
 // MuJoCo's default warning handler appends to MUJOCO_LOG.TXT in the current
-// folder; a library must not litter the user's folder: warnings go to stderr.
-void warn_to_stderr(const char* msg) { std::fprintf(stderr, "mujoco: %s\n", msg); }
+// folder; a library must not litter the user's folder: warnings go to the
+// program's warning sink (util/warning.hpp).
+void warn_to_sink(const char* msg) { util::warn(std::string("mujoco: ") + msg); }
 void install_warning_handler() {
   static std::once_flag once;
-  std::call_once(once, [] { mju_user_warning = warn_to_stderr; });
+  std::call_once(once, [] { mju_user_warning = warn_to_sink; });
 }
 
 // MuJoCo's loaders keep the "last loaded" model in a global: one load at a time.

@@ -333,6 +333,7 @@ TEST(LiveDance, TheLogIsReadableAfterTheInputStopsAndSurvivesACutLine) {
   EXPECT_EQ(log.learned.size(), rec.learned.size());
   // What a video of the session is drawn from.
   const MotionClip clip = motion_clip(log);
+  EXPECT_EQ(clip.beats_per_move, cfg.learning.beats_per_move);  // as the header recorded it
   EXPECT_EQ(clip.beats_s.size(), log.beats.size());
   ASSERT_EQ(clip.poses.size(), log.moves.size());
   EXPECT_EQ(clip.poses[1].pose, log.moves[1].to_pose);
@@ -348,6 +349,17 @@ TEST(LiveDance, TheLogIsReadableAfterTheInputStopsAndSurvivesACutLine) {
   // A broken line in the middle is an error naming the line.
   { std::ofstream(log_path, std::ios::app) << "\n{\"beat\": 1}\n"; }
   EXPECT_THROW(read_live_log(log_path), Error);
+  // The moves' length in beats comes from the header (a log of 2-beat moves
+  // draws 2-beat moves); an older header without it means the paper's 4.
+  const std::string other_log = log_path + ".2";
+  {
+    LiveLogWriter two(other_log, {"test", "synth", 44100, "kinematic", {}, 0, 2});
+  }
+  EXPECT_EQ(motion_clip(read_live_log(other_log)).beats_per_move, 2);
+  { std::ofstream(other_log) << "{\"session\": {\"version\": \"0.1\"}}\n"; }
+  EXPECT_EQ(read_live_log(other_log).header.beats_per_move, 4);
+  { std::ofstream(other_log) << "{\"session\": {\"beats_per_move\": 0}}\n"; }
+  EXPECT_THROW(read_live_log(other_log), Error);
 }
 
 TEST(LiveJson, ABeatIsExactlyThreeKeys) {
@@ -357,7 +369,7 @@ TEST(LiveJson, ABeatIsExactlyThreeKeys) {
   EXPECT_FALSE(j.contains("beat"));
   EXPECT_EQ(j["tempo"], 130.0);
   std::ostringstream out;
-  LiveConsole console(out, LiveFormat::json);
+  LiveConsole console(out, ConsoleFormat::json);
   console.on_beat(LiveBeat{1.0, 90.0, 0.5, 0.5});
   EXPECT_EQ(out.str(), "{\"beat\":1.0,\"bpm\":90.0,\"confidence\":0.5}\n");
 }

@@ -52,7 +52,7 @@
 namespace robodance::beat {
 
 /// The tracker's parameters. The defaults are the paper's / Davies' (window,
-/// step, harmonics, Rayleigh peak, widths); the three marked "measured" were
+/// step, harmonics, Rayleigh peak, widths); the six marked "measured" were
 /// set on the development corpus (../shared/corpus/synth, score.py).
 struct DaviesConfig {
   int sample_rate = 44100;  ///< of the audio the onset function comes from [Hz]

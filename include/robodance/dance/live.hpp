@@ -36,7 +36,7 @@
 ///
 /// \example
 ///   dance::LiveSession session;                   // tracker only
-///   dance::LiveConsole console(std::cout, dance::LiveFormat::json);
+///   dance::LiveConsole console(std::cout, dance::ConsoleFormat::json);
 ///   session.add_listener(&console);
 ///   for (auto b = input->next(); !b.empty(); b = input->next()) session.push(b);
 ///   session.finish();
@@ -299,7 +299,7 @@ class StreamClock {
 
 // ---- Output: the console and the log --------------------------------------
 
-enum class LiveFormat { txt, json };
+enum class ConsoleFormat { txt, json };  ///< what the console prints: lines of text or JSON Lines
 
 /// One event per line on a stream, flushed per line. json: a beat is exactly
 ///   {"beat": 12.345, "bpm": 120.12, "confidence": 0.423}
@@ -307,7 +307,7 @@ enum class LiveFormat { txt, json };
 /// {"learned": ...}, {"warning": ...}, {"end": ...}.
 class LiveConsole : public LiveListener {
  public:
-  LiveConsole(std::ostream& out, LiveFormat format, bool show_moves = true);
+  LiveConsole(std::ostream& out, ConsoleFormat format, bool show_moves = true);
   void on_beat(const LiveBeat&) override;
   void on_tempo(const LiveTempo&) override;
   void on_move(const LiveMove&) override;
@@ -317,7 +317,7 @@ class LiveConsole : public LiveListener {
 
  private:
   std::ostream& out_;
-  LiveFormat format_;
+  ConsoleFormat format_;
   bool show_moves_;
 };
 
@@ -337,6 +337,7 @@ struct LiveLogHeader {
   std::string backend;         ///< "" when no dance
   std::vector<robot::Pose> poses;
   Seconds started_unix_s = 0;  ///< wall clock at the start
+  int beats_per_move = 4;      ///< of the moves danced (a log without it: 4, the paper's)
 };
 
 /// Appends events to a JSON Lines file and flushes each line (see the file

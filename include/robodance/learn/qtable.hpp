@@ -3,7 +3,7 @@
 /// s (state) and every other pose a (action: "go to pose a"), 21 x 21 for
 /// Baxter, all initialised to +10 ("being optimistic").
 ///
-/// Files. JSON (the full record, for `robodance dance --table`):
+/// Files. JSON (the full record, for `robodance dance --q`):
 ///     {"format": "robodance-qtable", "version": 1,
 ///      "poses": ["home", ...], "fingerprint": "<PoseSet::fingerprint()>",
 ///      "initial_value": 10, "params": {"alpha": 0.5, ...},

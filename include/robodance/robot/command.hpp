@@ -121,6 +121,12 @@ MoveCommand make_move_command(const Model& model, const JointVector& from, const
 MoveCommand make_move_command(const Model& model, const JointVector& from, const JointVector& target, Seconds start_s,
                               Seconds duration_s, const CommandConfig& cfg, PathMemo& memo);
 
+/// Points per arm goal: 11, where bezier.py's spline through the sampled
+/// quintic is the plain natural spline (trajectory.hpp) and ripples about 1 %
+/// around it (CommandConfig::velocity_margin). The one default every plant,
+/// the ROS backend and the tests share.
+inline constexpr int kGoalPoints = 11;
+
 /// One point of a FollowJointTrajectory goal (trajectory_msgs/JointTrajectoryPoint).
 struct TrajectoryPoint {
   JointVector positions;    ///< [rad] (model.nq())
@@ -137,7 +143,7 @@ struct TrajectoryPoint {
 /// commanded_trajectory() (trajectory.hpp) turns both arms' goals into what
 /// the servers command.
 std::vector<TrajectoryPoint> goal_points(const Model& model, const JointVector& from, const MoveCommand& cmd, Arm arm,
-                                         int n_points = 11);
+                                         int n_points = kGoalPoints);
 
 /// The minimum-jerk profile's fraction of the way at phase s in [0, 1]
 /// (10 s^3 - 15 s^4 + 6 s^5), and its derivative with respect to s.

@@ -39,9 +39,7 @@ struct FollowerConfig {
   /// A command checked from a position farther than this from the measured
   /// one is refused: its collision check does not hold for this start.
   Radians from_tolerance_rad = 1e-6;
-  /// Points per arm goal (goal_points(), command.hpp): 11, where bezier.py's
-  /// spline is the plain natural spline (trajectory.hpp).
-  int goal_points = 11;
+  int goal_points = kGoalPoints;  ///< points per arm goal (goal_points(), command.hpp)
   void validate(const char* what) const;  ///< throws Error(what, "<field> must be ...")
 };
 

@@ -114,7 +114,7 @@ class CommandedTrajectory {
 /// cmd.from, or `current` when the command has none), with the stamp
 /// cmd.start_s, the arm at `current`.
 CommandedTrajectory commanded_trajectory(const Model& model, const JointVector& current, const MoveCommand& cmd,
-                                         int n_points = 11, const JtasConfig& cfg = {});
+                                         int n_points = kGoalPoints, const JtasConfig& cfg = {});
 
 /// The de Boor control points of bezier.py's natural cubic spline through
 /// x[0..N] (N >= 1 segments): N + 3 values. Exposed for tests.

@@ -91,7 +91,7 @@ struct RosBackendConfig {
   /// The arms farther than this from MoveCommand::from when the goals go out
   /// are refused (the collision check was made for that start).
   Radians from_tolerance_rad = 0.05;
-  int goal_points = 11;       ///< points per goal (goal_points())
+  int goal_points = kGoalPoints;       ///< points per goal (goal_points())
   CommandConfig command;      ///< the gate re-run on the timing actually sent
   bool handle_sigint = true;  ///< turn Ctrl-C into a safe stop
 };

@@ -41,7 +41,7 @@ struct DanceOptions {
   std::string backend = "kinematic";
   RobotOptions robot;
   std::string q_file;
-  std::string out, trajectory, policy = "greedy";
+  std::string out, trajectory, policy = "varied";
   VideoOptions video;
   bool play = false;
   std::string audio_device;
@@ -231,7 +231,8 @@ void register_robot_commands(CLI::App& app) {
   c->add_option("-o,--output", d.out, "Choreography JSON to write")->required();
   c->add_option("--trajectory", d.trajectory, "Joint trajectory CSV at 100 Hz (time and the 14 joint angles)");
   c->add_option("--policy", d.policy,
-                "greedy: the highest Q value (the paper); varied: among the best moves, prefer poses not used lately")
+                "varied: among the moves that earned +2, the pose used longest ago (many poses, every move on the beat); "
+                "greedy: the highest Q value, the paper's dance (it settles into a cycle of 2-4 poses)")
       ->check(CLI::IsMember({"greedy", "varied"}))
       ->capture_default_str();
   c->add_option("--dance-seed", d.seed, "Seed of the varied policy")->capture_default_str();

@@ -13,6 +13,9 @@ namespace {
 // Times are sums of beat times: two times this close are the same instant.
 constexpr double kTimeEpsilon = 1e-9;
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// ArmGoal::tick when r_ and v_ff_ already hold hold_ for the arm (no goal in
+// force): nothing to write until hold_ or the goal changes (which set -2).
+constexpr long kHoldWritten = -3;
 }  // namespace
 
 void FollowerConfig::validate(const char* what) const {
@@ -83,6 +86,7 @@ TrajectoryFollower::TrajectoryFollower(const Model& model, const FollowerConfig&
 }
 
 void TrajectoryFollower::hold(const JointVector& q) {
+  end_move();
   hold_ = q;
   for (int a = 0; a < kArms; ++a) {
     active_[std::size_t(a)] = aborted_[std::size_t(a)] = false;
@@ -92,6 +96,7 @@ void TrajectoryFollower::hold(const JointVector& q) {
 }
 
 void TrajectoryFollower::hold(Arm arm, const JointVector& q) {
+  end_move();
   const int a = int(arm);
   for (int i = begin_[std::size_t(a)]; i < end_[std::size_t(a)]; ++i) {
     hold_[i] = q[i];
@@ -105,28 +110,92 @@ void TrajectoryFollower::hold(Arm arm, const JointVector& q) {
 
 void TrajectoryFollower::start(const Model& model, const JointVector& current, const MoveCommand& cmd,
                                Seconds start_s) {
-  const JointVector& from = cmd.from.size() != 0 ? cmd.from : current;
+  both_ = commanded_trajectory(model, current, cmd, start_s, cfg_.goal_points, cfg_.jtas);  // throws before anything changes
+  int group = 0;
   for (int a = 0; a < kArms; ++a) {
-    const int begin = begin_[std::size_t(a)], dof = end_[std::size_t(a)] - begin;
+    const std::size_t u = std::size_t(a);
+    const int dof = end_[u] - begin_[u];
     if (dof == 0) continue;
-    start(Arm(a), current.segment(begin, dof), goal_points(model, from, cmd, Arm(a), cfg_.goal_points), start_s,
-          cfg_.jtas);
+    ArmGoal& g = goal_[u];
+    g.shared = true;
+    g.group = group++;
+    g.start_s = start_s;
+    g.tolerance_end_s = both_.tolerance_end_s(begin_[u]);
+    g.tolerance.assign(std::size_t(dof), cfg_.jtas.path_tolerance_rad);
+    g.tick = -2;
+    active_[u] = true;
+    aborted_[u] = false;
+    refresh_tolerance(a, false);
+  }
+  move_ = true;
+  move_tick_ = -2;
+  move_start_s_ = start_s;
+  move_end_s_ = both_.tolerance_end_s();
+  pending_start_s_ = start_s;
+}
+
+void TrajectoryFollower::end_move() {
+  // The arms go on as two goals (the shared trajectory kept for an arm still on it).
+  if (!move_) return;
+  move_ = false;
+  for (ArmGoal& g : goal_) g.tick = move_tick_ < 0 ? -2 : move_tick_;
+}
+
+void TrajectoryFollower::update_move(Seconds t) {
+  // What the two servers do with a move's goals, as one (see move_).
+  if (t > move_end_s_ + kTimeEpsilon) {
+    // Over: the servers hold the last points (an aborted arm where it stopped).
+    const JointVector& last = both_.final_positions();
+    for (int a = 0; a < kArms; ++a) {
+      const std::size_t u = std::size_t(a);
+      if (!aborted_[u]) hold_.segment(begin_[u], end_[u] - begin_[u]) = last.segment(begin_[u], end_[u] - begin_[u]);
+      active_[u] = aborted_[u] = false;
+      goal_[u].tick = -2;
+    }
+    move_ = false;
+    return;
+  }
+  const bool started = t >= move_start_s_ - kTimeEpsilon;
+  pending_start_s_ = started ? std::numeric_limits<double>::infinity() : move_start_s_;
+  if (started) {
+    const long k = std::max(0L, both_.tick_at(t));
+    if (k != move_tick_) {
+      both_.command_at_tick(k, r_.data(), v_ff_.data());
+      move_tick_ = k;
+      for (int a = 0; a < kArms; ++a)
+        if (aborted_[std::size_t(a)])
+          for (int i = begin_[std::size_t(a)]; i < end_[std::size_t(a)]; ++i)
+            r_[std::size_t(i)] = hold_[i], v_ff_[std::size_t(i)] = 0.0;
+    }
+  } else if (move_tick_ != kHoldWritten) {
+    for (std::size_t i = 0; i < r_.size(); ++i) r_[i] = hold_[Eigen::Index(i)], v_ff_[i] = 0.0;
+    move_tick_ = kHoldWritten;
+  }
+  for (int a = 0; a < kArms; ++a) {
+    const std::size_t u = std::size_t(a);
+    const bool on = started && !aborted_[u] && t <= goal_[u].tolerance_end_s;
+    if (on != tol_on_[u]) refresh_tolerance(a, on);
   }
 }
 
 void TrajectoryFollower::start(Arm arm, const JointVector& arm_current, std::vector<TrajectoryPoint> points,
-                               Seconds start_s, const JtasConfig& jtas, std::vector<double> path_tolerance) {
+                               Seconds start_s, const JtasConfig& jtas, const std::vector<double>& path_tolerance) {
   const int a = int(arm);
   const std::size_t dof = std::size_t(end_[std::size_t(a)] - begin_[std::size_t(a)]);
-  if (path_tolerance.empty()) path_tolerance.assign(dof, jtas.path_tolerance_rad);
-  if (path_tolerance.size() != dof || std::size_t(arm_current.size()) != dof)
+  if ((!path_tolerance.empty() && path_tolerance.size() != dof) || std::size_t(arm_current.size()) != dof)
     throw Error("trajectory", std::string(to_string(arm)) + " arm goal of the wrong size");
-  ArmGoal g;
-  g.traj = CommandedTrajectory(arm_current, std::move(points), start_s, jtas);
+  // Built in place (a move a learning step): the goal's buffers are reused.
+  ArmGoal& g = goal_[std::size_t(a)];
+  g.own = CommandedTrajectory(arm_current, std::move(points), start_s, jtas);  // throws before anything changes
+  end_move();
+  g.shared = false;
   g.start_s = start_s;
-  g.tolerance_end_s = g.traj.tolerance_end_s();
-  g.tolerance = std::move(path_tolerance);
-  goal_[std::size_t(a)] = std::move(g);
+  g.tolerance_end_s = g.own.tolerance_end_s();
+  if (path_tolerance.empty())
+    g.tolerance.assign(dof, jtas.path_tolerance_rad);
+  else
+    g.tolerance.assign(path_tolerance.begin(), path_tolerance.end());
+  g.tick = -2;
   active_[std::size_t(a)] = true;
   aborted_[std::size_t(a)] = false;
   refresh_tolerance(a, false);
@@ -140,27 +209,47 @@ void TrajectoryFollower::refresh_tolerance(int a, bool on) {
     tolerance_[std::size_t(i)] = on ? goal_[u].tolerance[std::size_t(i - begin_[u])] : kInf;
 }
 
+void TrajectoryFollower::command_arm(int a, long k) {
+  const std::size_t u = std::size_t(a);
+  const ArmGoal& g = goal_[u];
+  if (g.shared)
+    both_.command_at_tick(k, g.group, r_.data(), v_ff_.data());
+  else
+    g.own.command_at_tick(k, r_.data() + begin_[u], v_ff_.data() + begin_[u]);
+  if (aborted_[u])
+    for (int i = begin_[u]; i < end_[u]; ++i) r_[std::size_t(i)] = hold_[i], v_ff_[std::size_t(i)] = 0.0;
+}
+
 void TrajectoryFollower::update(Seconds t) {
+  if (move_) {
+    update_move(t);
+    if (move_) return;
+  }
+  pending_start_s_ = std::numeric_limits<double>::infinity();
   for (int a = 0; a < kArms; ++a) {
     const std::size_t u = std::size_t(a);
     ArmGoal& g = goal_[u];
     if (active_[u] && t > g.tolerance_end_s + kTimeEpsilon) {
       // The goal is over: the server holds its last point (an aborted arm where it stopped).
-      if (!aborted_[u]) hold_.segment(begin_[u], end_[u] - begin_[u]) = g.traj.final_positions();
+      if (!aborted_[u]) {
+        const JointVector& last = traj(g).final_positions();
+        const int n = end_[u] - begin_[u];
+        hold_.segment(begin_[u], n) = g.shared ? last.segment(begin_[u], n) : last.head(n);
+      }
       active_[u] = aborted_[u] = false;
+      g.tick = -2;
     }
     const bool started = active_[u] && t >= g.start_s - kTimeEpsilon;
+    if (active_[u] && !started) pending_start_s_ = std::min(pending_start_s_, g.start_s);
     if (started) {
-      const long k = std::max(0L, g.traj.tick_at(t));
+      const long k = std::max(0L, traj(g).tick_at(t));
       if (k != g.tick) {
-        g.traj.command_at_tick(k, r_.data() + begin_[u], v_ff_.data() + begin_[u]);
+        command_arm(a, k);
         g.tick = k;
-        if (aborted_[u])
-          for (int i = begin_[u]; i < end_[u]; ++i) r_[std::size_t(i)] = hold_[i], v_ff_[std::size_t(i)] = 0.0;
       }
-    } else {
+    } else if (g.tick != kHoldWritten) {
       for (int i = begin_[u]; i < end_[u]; ++i) r_[std::size_t(i)] = hold_[i], v_ff_[std::size_t(i)] = 0.0;
-      g.tick = -2;
+      g.tick = kHoldWritten;
     }
     const bool on = started && !aborted_[u] && t <= g.tolerance_end_s;
     if (on != tol_on_[u]) refresh_tolerance(a, on);
@@ -195,12 +284,18 @@ bool TrajectoryFollower::check_path(Seconds t, const double* q, std::string& fau
   return any;
 }
 
-Seconds TrajectoryFollower::next_start_s(Seconds t) const {
-  Seconds next = kInf;
-  for (int a = 0; a < kArms; ++a)
-    if (active_[std::size_t(a)] && t < goal_[std::size_t(a)].start_s - kTimeEpsilon)
-      next = std::min(next, goal_[std::size_t(a)].start_s);
-  return next;
+void TrajectoryFollower::save(Snapshot& s) const {
+  s.active = active_, s.aborted = aborted_, s.tol_on = tol_on_;
+  for (int a = 0; a < kArms; ++a) s.tick[std::size_t(a)] = goal_[std::size_t(a)].tick;
+  s.move = move_, s.move_tick = move_tick_, s.pending_start_s = pending_start_s_;
+  s.hold = hold_, s.r = r_, s.v_ff = v_ff_, s.tolerance = tolerance_;
+}
+
+void TrajectoryFollower::restore(const Snapshot& s) {
+  active_ = s.active, aborted_ = s.aborted, tol_on_ = s.tol_on;
+  for (int a = 0; a < kArms; ++a) goal_[std::size_t(a)].tick = s.tick[std::size_t(a)];
+  move_ = s.move, move_tick_ = s.move_tick, pending_start_s_ = s.pending_start_s;
+  hold_ = s.hold, r_ = s.r, v_ff_ = s.v_ff, tolerance_ = s.tolerance;
 }
 
 Seconds TrajectoryFollower::next_change_s(Seconds t) const {
@@ -211,7 +306,7 @@ Seconds TrajectoryFollower::next_change_s(Seconds t) const {
     if (t < g.start_s - kTimeEpsilon)
       next = std::min(next, g.start_s);
     else
-      next = std::min(next, g.start_s + double(g.traj.tick_at(t) + 1) / g.traj.config().rate_hz);
+      next = std::min(next, g.start_s + double(traj(g).tick_at(t) + 1) / traj(g).config().rate_hz);
   }
   return next;
 }

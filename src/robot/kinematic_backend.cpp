@@ -59,12 +59,14 @@ MoveResult KinematicBackend::execute(const MoveCommand& cmd) {
   // The goal in force (or the hold) runs until the new stamp. Where the arms
   // are then must be where the command was checked from; if not, the backend
   // is put back as it was and the command refused.
-  const JointVector q0 = q_, qdot0 = qdot_;
+  // (Kept in members: copying into them allocates nothing after the first move.)
+  q_saved_ = q_, qdot_saved_ = qdot_;
+  follower_.save(saved_);
   const Seconds clock0 = clock_s_;
-  const TrajectoryFollower follower0 = follower_;
   advance_to(start, trace, fault);
   if (const std::string why = from_mismatch(model_, cmd, q_, start, cfg_.follower.from_tolerance_rad); !why.empty()) {
-    q_ = q0, qdot_ = qdot0, clock_s_ = clock0, follower_ = follower0;
+    q_ = q_saved_, qdot_ = qdot_saved_, clock_s_ = clock0;
+    follower_.restore(saved_);
     throw Error(kWhat, why);
   }
   // The client computed the goals from the position it measured (cmd.from),
@@ -119,7 +121,7 @@ void KinematicBackend::advance_to(Seconds t_end, std::vector<JointSample>* trace
       }
     }
     next = std::min(next, (std::floor(clock_s_ * servo_hz + kTimeEpsilon) + 1.0) / servo_hz);
-    next = std::min(next, follower_.next_start_s(clock_s_));
+    next = std::min(next, follower_.next_start_s());
     servo_step(next - clock_s_, fault);
     clock_s_ = next;
   }

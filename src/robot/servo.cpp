@@ -77,6 +77,8 @@ int servo_law(int n, double kp, double dt, const double* __restrict q, const dou
   return int(outside);
 }
 
+}  // namespace
+
 /// Most of a learning move's cost is this step, and most of that was three
 /// square roots per joint that seldom decide anything: the braking curve
 /// sqrt(2 a |e|) only far from the command, the limit braking sqrt(2 a room)
@@ -84,7 +86,7 @@ int servo_law(int n, double kp, double dt, const double* __restrict q, const dou
 /// knows (conservatively) whether one would have mattered; only then is the
 /// step taken again with every root. Bit-identical to always taking them:
 /// where a root is skipped, the min it enters provably returns its other argument.
-[[gnu::target_clones("avx2", "default"), gnu::flatten]] int servo_joints(
+[[gnu::target_clones("avx2", "default"), gnu::flatten]] int detail::servo_joints(
     int n, double kp, double dt, const double* __restrict q, const double* __restrict qd, double* __restrict q_out,
     double* __restrict qd_out, const double* __restrict rr, const double* __restrict ff,
     const double* __restrict am, const double* __restrict vm, const double* __restrict lo,
@@ -95,7 +97,6 @@ int servo_law(int n, double kp, double dt, const double* __restrict q, const dou
   return servo_law<true>(n, kp, dt, q, qd, q_out, qd_out, rr, ff, am, vm, lo, hi, tol, nullptr);
 }
 
-}  // namespace
 
 void ServoConfig::validate(const char* what) const {
   if (!(servo_hz > 0.0) || !(position_gain_per_s > 0.0) || !(default_acceleration > 0.0))
@@ -117,10 +118,5 @@ ServoLaw::ServoLaw(const Model& model, const ServoConfig& cfg, const char* what)
   }
 }
 
-int ServoLaw::step(double dt, const double* q, const double* qd, double* q_out, double* qd_out, const double* r,
-                   const double* v_ff, const double* tol) const {
-  return servo_joints(size(), cfg_.position_gain_per_s, dt, q, qd, q_out, qd_out, r, v_ff, a_max_.data(),
-                      v_max_.data(), lower_.data(), upper_.data(), tol);
-}
 
 }  // namespace robodance::robot

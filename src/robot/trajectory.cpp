@@ -216,39 +216,43 @@ Seconds CommandedTrajectory::end_s(int joint) const {
   throw Error(kWhat, "no goal commands joint " + std::to_string(joint));
 }
 
-void CommandedTrajectory::eval(double tau, double* q, double* qdot) const {
-  for (const Group& g : groups_) {
-    const int n_points = int(g.times.size());
-    const int n_seg = n_points - 1;
-    double* gq = q + g.begin;
-    double* gv = qdot + g.begin;
-    // bisect.bisect(pnt_times, tau): the number of point times <= tau; from
-    // the last point's time on, that is the last point.
-    const double* t = g.times.data();
-    int idx;
-    if (g.hint + 1 < n_points && t[g.hint] <= tau && tau < t[g.hint + 1])
-      idx = g.hint + 1;
-    else if (g.hint + 2 < n_points && t[g.hint + 1] <= tau && tau < t[g.hint + 2])
-      idx = g.hint + 2;
-    else
-      idx = int(std::upper_bound(g.times.begin(), g.times.end(), tau) - g.times.begin());
-    g.hint = std::clamp(idx - 1, 0, std::max(n_points - 2, 0));
-    if (idx <= 0 || idx >= n_points) {
-      const TrajectoryPoint& p = idx <= 0 ? g.points.front() : g.points.back();
-      for (int j = 0; j < g.count; ++j) {
-        gq[j] = p.positions[j];
-        gv[j] = g.has_velocities ? p.velocities[j] : 0.0;
-      }
-      continue;
+// Inlined into eval(): every servo tick goes through here.
+[[gnu::always_inline]] inline void CommandedTrajectory::eval_group(const Group& g, double tau, double* q,
+                                                                   double* qdot) const {
+  const int n_points = int(g.times.size());
+  const int n_seg = n_points - 1;
+  double* gq = q + g.begin;
+  double* gv = qdot + g.begin;
+  // bisect.bisect(pnt_times, tau): the number of point times <= tau; from
+  // the last point's time on, that is the last point.
+  const double* t = g.times.data();
+  int idx;
+  if (g.hint + 1 < n_points && t[g.hint] <= tau && tau < t[g.hint + 1])
+    idx = g.hint + 1;
+  else if (g.hint + 2 < n_points && t[g.hint + 1] <= tau && tau < t[g.hint + 2])
+    idx = g.hint + 2;
+  else
+    idx = int(std::upper_bound(g.times.begin(), g.times.end(), tau) - g.times.begin());
+  g.hint = std::clamp(idx - 1, 0, std::max(n_points - 2, 0));
+  if (idx <= 0 || idx >= n_points) {
+    const TrajectoryPoint& p = idx <= 0 ? g.points.front() : g.points.back();
+    for (int j = 0; j < g.count; ++j) {
+      gq[j] = p.positions[j];
+      gv[j] = g.has_velocities ? p.velocities[j] : 0.0;
     }
-    const int seg = idx - 1;
-    const double span = g.times[std::size_t(seg + 1)] - g.times[std::size_t(seg)];
-    const double u = std::clamp((tau - g.times[std::size_t(seg)]) / span, 0.0, 1.0);
-    const double inv_span = 1.0 / span;
-    const std::size_t m = std::size_t(g.count);
-    const double* c = &g.coeffs[std::size_t(seg) * 4 * m];
-    eval_segment(m, u, inv_span, c, g.has_velocities ? &g.coeffs[std::size_t(n_seg + seg) * 4 * m] : nullptr, gq, gv);
+    return;
   }
+  const int seg = idx - 1;
+  const double span = g.times[std::size_t(seg + 1)] - g.times[std::size_t(seg)];
+  const double u = std::clamp((tau - g.times[std::size_t(seg)]) / span, 0.0, 1.0);
+  const double inv_span = 1.0 / span;
+  const std::size_t m = std::size_t(g.count);
+  const double* c = &g.coeffs[std::size_t(seg) * 4 * m];
+  eval_segment(m, u, inv_span, c, g.has_velocities ? &g.coeffs[std::size_t(n_seg + seg) * 4 * m] : nullptr, gq, gv);
+}
+
+void CommandedTrajectory::eval(double tau, double* q, double* qdot) const {
+  for (const Group& g : groups_) eval_group(g, tau, q, qdot);
 }
 
 void CommandedTrajectory::spline(Seconds t, double* q, double* qdot) const { eval(t - start_s_, q, qdot); }
@@ -269,6 +273,10 @@ void CommandedTrajectory::command_at_tick(long k, double* q, double* qdot) const
   eval(double(std::max(k, 0L)) / cfg_.rate_hz, q, qdot);
 }
 
+void CommandedTrajectory::command_at_tick(long k, int g, double* q, double* qdot) const {
+  eval_group(groups_.at(std::size_t(g)), double(std::max(k, 0L)) / cfg_.rate_hz, q, qdot);
+}
+
 void CommandedTrajectory::command(Seconds t, double* q, double* qdot) const {
   const long k = tick_at(t);
   if (k < 0)
@@ -285,10 +293,15 @@ CommandedPoint CommandedTrajectory::command(Seconds t) const {
 
 CommandedTrajectory commanded_trajectory(const Model& model, const JointVector& current, const MoveCommand& cmd,
                                          int n_points, const JtasConfig& cfg) {
+  return commanded_trajectory(model, current, cmd, cmd.start_s, n_points, cfg);
+}
+
+CommandedTrajectory commanded_trajectory(const Model& model, const JointVector& current, const MoveCommand& cmd,
+                                         Seconds start_s, int n_points, const JtasConfig& cfg) {
   const JointVector& from = cmd.from.size() != 0 ? cmd.from : current;
   std::array<std::vector<TrajectoryPoint>, kArms> goals;
   for (int a = 0; a < kArms; ++a) goals[std::size_t(a)] = goal_points(model, from, cmd, Arm(a), n_points);
-  return CommandedTrajectory(model, current, std::move(goals), cmd.start_s, cfg);
+  return CommandedTrajectory(model, current, std::move(goals), start_s, cfg);
 }
 
 }  // namespace robodance::robot

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "robodance/audio/decoder.hpp"
@@ -282,6 +283,34 @@ TEST_F(Cli, LearnThenDanceOnTheExampleTrack) {
   EXPECT_EQ(std::count(header.begin(), header.end(), ','), 14);
   EXPECT_EQ(header.rfind("time,left_s0", 0), 0u) << header;
   EXPECT_NEAR(std::stod(l2) - std::stod(l1), 0.01, 1e-6);
+}
+
+// The quick start's steps (scripts/quickstart.sh), video aside: its 30 s dance
+// of 12 moves visits at least 10 poses, every move on the beat.
+TEST_F(Cli, TheQuickStartDanceVisitsTenPosesOnTheBeat) {
+  TempDir d;
+  const std::string wav = d.file("example.wav"), qj = d.file("q.json"), dj = d.file("dance.json");
+  ASSERT_EQ(run_command(kCli + " example -o " + q(wav) + " --bpm 100 --duration 30").status, 0);
+  auto r = run_command(kCli + " learn " + q(wav) + " --moves 1000 --seed 1 -o " + q(qj));
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = run_command(kCli + " dance " + q(wav) + " --q " + q(qj) + " -o " + q(dj));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto dance = nlohmann::json::parse(slurp(dj));
+  EXPECT_EQ(dance.at("policy").get<std::string>(), "varied");
+  const auto& moves = dance.at("moves");
+  ASSERT_EQ(moves.size(), 12u);
+  std::set<std::string> poses;
+  for (const auto& m : moves) {
+    EXPECT_EQ(m.at("reward").get<double>(), 2.0) << m.dump();
+    poses.insert(m.at("to").get<std::string>());
+  }
+  EXPECT_GE(poses.size(), 10u);
+  // The paper's greedy dance stays one option away (and on the beat too).
+  r = run_command(kCli + " dance " + q(wav) + " --q " + q(qj) + " --policy greedy -o " + q(dj));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto greedy = nlohmann::json::parse(slurp(dj));
+  EXPECT_EQ(greedy.at("policy").get<std::string>(), "greedy");
+  for (const auto& m : greedy.at("moves")) EXPECT_EQ(m.at("reward").get<double>(), 2.0) << m.dump();
 }
 
 TEST_F(Cli, DanceLearnsFirstWhenNoTableIsGiven) {

@@ -45,7 +45,7 @@ TEST(TrajectoryFollower, HoldsUntilTheStampThenCommandsTheServersTicksThenHoldsT
   f.update(0.2);  // before the stamp: still the hold, no path check
   EXPECT_EQ(f.r()[0], 0.1);
   EXPECT_TRUE(std::isinf(f.tolerance()[0]));
-  EXPECT_DOUBLE_EQ(f.next_start_s(0.2), 0.5);
+  EXPECT_DOUBLE_EQ(f.next_start_s(), 0.5);
   EXPECT_DOUBLE_EQ(f.next_change_s(0.2), 0.5);
   for (double t : {0.5, 0.734, 1.0, 1.499}) {
     f.update(t);
@@ -108,7 +108,8 @@ TEST(TrajectoryFollower, EachArmHasItsOwnGoalStampAndPreemption) {
   const JointVector q0 = JointVector::Zero(4);
   TrajectoryFollower f(m, cfg, q0);
   f.start(Arm::left, q0.head(2), to(1.0, 1.0, 1.0), 0.0, cfg.jtas);
-  f.start(Arm::right, q0.tail(2), to(-1.0, -1.0, 1.0), 0.5, cfg.jtas, {0.01, std::numeric_limits<double>::infinity()});
+  const std::vector<double> own_tolerance{0.01, std::numeric_limits<double>::infinity()};
+  f.start(Arm::right, q0.tail(2), to(-1.0, -1.0, 1.0), 0.5, cfg.jtas, own_tolerance);
   f.update(0.25);
   EXPECT_GT(f.r()[0], 0.0);
   EXPECT_EQ(f.r()[2], 0.0);  // waiting for its stamp
@@ -123,7 +124,8 @@ TEST(TrajectoryFollower, EachArmHasItsOwnGoalStampAndPreemption) {
   f.update(0.76);
   EXPECT_EQ(f.r()[0], 0.3);
   EXPECT_EQ(f.v_ff()[0], 0.0);
-  EXPECT_THROW(f.start(Arm::left, q0.head(2), to(1.0, 1.0, 1.0), 0.0, cfg.jtas, {0.1}), Error);
+  const std::vector<double> too_few{0.1};
+  EXPECT_THROW(f.start(Arm::left, q0.head(2), to(1.0, 1.0, 1.0), 0.0, cfg.jtas, too_few), Error);
 }
 
 TEST(Follower, TheVerdictAndTheChecksEveryPlantShares) {

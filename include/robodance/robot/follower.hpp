@@ -16,6 +16,7 @@
 /// and asks for the command in force (r(), v_ff()) at its own times.
 #pragma once
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -75,7 +76,7 @@ class TrajectoryFollower {
   /// joints at `arm_current`; per-joint path tolerances (empty: the config's;
   /// +inf: unchecked). Preempts the arm's goal. Throws Error("trajectory: ...").
   void start(Arm arm, const JointVector& arm_current, std::vector<TrajectoryPoint> points, Seconds start_s,
-             const JtasConfig& jtas, std::vector<double> path_tolerance = {});
+             const JtasConfig& jtas, const std::vector<double>& path_tolerance = {});
 
   /// Brings the server to time t: goals whose hold is over end (their arms
   /// hold the last point), and r(), v_ff() and tolerance() become what is in
@@ -96,27 +97,61 @@ class TrajectoryFollower {
   bool active() const { return active_[0] || active_[1]; }  ///< a goal (started or waiting) on either arm
   bool active(Arm a) const { return active_[std::size_t(a)]; }
   bool aborted(Arm a) const { return aborted_[std::size_t(a)]; }
-  /// The earliest stamp after t of a goal still waiting for it; +inf when none.
-  Seconds next_start_s(Seconds t) const;
+  /// The earliest stamp after t of a goal still waiting for it, as of the
+  /// last update(t); +inf when none.
+  Seconds next_start_s() const { return pending_start_s_; }
   /// The next time after t at which the command may change (a goal's stamp
   /// or its next tick); +inf when no goal is active.
   Seconds next_change_s(Seconds t) const;
   const JointVector& held() const { return hold_; }  ///< commanded where no goal is in force
+
+  /// What update() and check_path() change (not the goals: start() does),
+  /// to put the server back after a wait whose command is then refused.
+  /// Reusing one Snapshot allocates nothing once it has been filled.
+  struct Snapshot {
+    std::array<bool, kArms> active{}, aborted{}, tol_on{};
+    std::array<long, kArms> tick{};
+    bool move = false;
+    long move_tick = -2;
+    Seconds pending_start_s = 0.0;
+    JointVector hold;
+    std::vector<double> r, v_ff, tolerance;
+  };
+  void save(Snapshot& s) const;
+  /// Back to `s`, taken since the last start().
+  void restore(const Snapshot& s);
   const FollowerConfig& config() const { return cfg_; }
 
  private:
   struct ArmGoal {
-    CommandedTrajectory traj;
+    /// A move's goals (start() of a MoveCommand) are one trajectory of both
+    /// arms, both_, evaluated in one go while the two arms tick together;
+    /// an arm's own goal (sim-robot's servers) is `own`.
+    bool shared = false;
+    int group = 0;                  ///< the arm's goal in both_
+    CommandedTrajectory own;
     Seconds start_s = 0.0, tolerance_end_s = 0.0;
     std::vector<double> tolerance;  ///< per joint of the arm
     long tick = -2;                 ///< the tick whose command is in r_ (-2: none)
   };
   void refresh_tolerance(int a, bool on);
+  void update_move(Seconds t);
+  void end_move();
+  const CommandedTrajectory& traj(const ArmGoal& g) const { return g.shared ? both_ : g.own; }
+  void command_arm(int a, long k);
 
   FollowerConfig cfg_;
   std::vector<std::string> names_;  ///< of the joints, for the fault text
   std::array<int, kArms> begin_{}, end_{};
   std::array<ArmGoal, kArms> goal_;
+  CommandedTrajectory both_;
+  /// Both arms follow both_ as one move (start() of a MoveCommand, neither
+  /// arm stopped or given its own goal since): updated as one, as Baxter's two
+  /// servers tick together on one stamp, the goal over for both at its end.
+  bool move_ = false;
+  long move_tick_ = -2;
+  Seconds move_start_s_ = 0.0, move_end_s_ = 0.0;
+  Seconds pending_start_s_ = std::numeric_limits<double>::infinity();
   std::array<bool, kArms> active_{false, false}, aborted_{false, false}, tol_on_{false, false};
   JointVector hold_;  ///< commanded where no goal is in force (or an aborted arm's)
   std::vector<double> r_, v_ff_, tolerance_;

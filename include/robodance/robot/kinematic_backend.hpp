@@ -76,6 +76,9 @@ class KinematicBackend final : public Backend {
   double record_hz_ = 0.0;
   TrajectoryFollower follower_;
   JointVector q_next_, qdot_next_;  ///< the servo's output, swapped in
+  // What execute() puts back when a command is refused at its stamp.
+  JointVector q_saved_, qdot_saved_;
+  TrajectoryFollower::Snapshot saved_;
 };
 
 }  // namespace robodance::robot

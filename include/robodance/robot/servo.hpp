@@ -17,6 +17,13 @@
 
 namespace robodance::robot {
 
+namespace detail {
+/// The law over n joints (servo.cpp); ServoLaw::step is the way in.
+int servo_joints(int n, double kp, double dt, const double* q, const double* qd, double* q_out, double* qd_out,
+                 const double* r, const double* ff, const double* am, const double* vm, const double* lo,
+                 const double* hi, const double* tol);
+}  // namespace detail
+
 struct ServoConfig {
   double servo_hz = 100.0;              ///< steps per second (kinematic_backend.hpp says why 100)
   double position_gain_per_s = 20.0;    ///< k_p of the tracker [1/s]
@@ -39,7 +46,11 @@ class ServoLaw {
   /// tolerance check, fused in: it reads the same error; +inf: unchecked).
   /// No allocation. The outputs must not alias the inputs.
   int step(double dt, const double* q, const double* qd, double* q_out, double* qd_out, const double* r,
-           const double* v_ff, const double* tol) const;
+           const double* v_ff, const double* tol) const {
+    // Inline: the servo loop calls it every step, straight through to the law.
+    return detail::servo_joints(size(), cfg_.position_gain_per_s, dt, q, qd, q_out, qd_out, r, v_ff, a_max_.data(),
+                                v_max_.data(), lower_.data(), upper_.data(), tol);
+  }
 
   int size() const { return int(v_max_.size()); }
   const ServoConfig& config() const { return cfg_; }

@@ -87,6 +87,8 @@ class CommandedTrajectory {
   long tick_at(Seconds t) const;
   /// The command of tick k (k >= 0), written to q and qdot (nq() each). No allocation.
   void command_at_tick(long k, double* q, double* qdot) const;
+  /// The same for goal g's joints only (written at their places in q, qdot).
+  void command_at_tick(long k, int g, double* q, double* qdot) const;
 
  private:
   struct Group {
@@ -102,6 +104,7 @@ class CommandedTrajectory {
   };
   void add_group(int begin, const JointVector& current, std::vector<TrajectoryPoint> goal);
   void eval(double tau, double* q, double* qdot) const;
+  void eval_group(const Group& g, double tau, double* q, double* qdot) const;
 
   int nq_ = 0;
   Seconds start_s_ = 0.0;
@@ -115,6 +118,9 @@ class CommandedTrajectory {
 /// cmd.start_s, the arm at `current`.
 CommandedTrajectory commanded_trajectory(const Model& model, const JointVector& current, const MoveCommand& cmd,
                                          int n_points = kGoalPoints, const JtasConfig& cfg = {});
+/// The same stamped start_s instead (a command started late: only its stamp moves).
+CommandedTrajectory commanded_trajectory(const Model& model, const JointVector& current, const MoveCommand& cmd,
+                                         Seconds start_s, int n_points, const JtasConfig& cfg);
 
 /// The de Boor control points of bezier.py's natural cubic spline through
 /// x[0..N] (N >= 1 segments): N + 3 values. Exposed for tests.

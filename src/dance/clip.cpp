@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
+#include "robodance/audio/decoder.hpp"
 #include "robodance/error.hpp"
 
 namespace robodance::dance {
@@ -14,6 +16,7 @@ MotionClip clip_moves(const Choreography& c) {
   clip.duration_s = c.duration_s;
   for (const DanceMove& m : c.moves) {
     clip.poses.push_back({m.start_s, m.to_name});
+    if (m.end_s > m.start_s) clip.tempo.push_back({m.start_s, 60.0 * clip.beats_per_move / (m.end_s - m.start_s)});
     for (int k = 0; k < clip.beats_per_move; ++k)
       clip.beats_s.push_back(m.start_s + (m.end_s - m.start_s) * k / clip.beats_per_move);
   }
@@ -37,6 +40,48 @@ const std::string& pose_at(const MotionClip& clip, Seconds t_s) {
   const auto it = std::upper_bound(clip.poses.begin(), clip.poses.end(), t_s,
                                    [](Seconds t, const MotionClip::Label& l) { return t < l.from_s; });
   return it == clip.poses.begin() ? kNone : std::prev(it)->pose;
+}
+
+const MotionClip::Label* next_pose_after(const MotionClip& clip, Seconds t_s) {
+  const auto it = std::upper_bound(clip.poses.begin(), clip.poses.end(), t_s,
+                                   [](Seconds t, const MotionClip::Label& l) { return t < l.from_s; });
+  return it == clip.poses.end() ? nullptr : &*it;
+}
+
+Bpm tempo_at(const MotionClip& clip, Seconds t_s) {
+  const auto& c = clip.tempo;
+  if (c.empty()) return clip.bpm;
+  const auto it = std::upper_bound(c.begin(), c.end(), t_s,
+                                   [](Seconds t, const beat::TempoPoint& p) { return t < p.time_s; });
+  return it == c.begin() ? c.front().bpm : std::prev(it)->bpm;
+}
+
+void add_bars(MotionClip& clip, const beat::Beats& beats) {
+  clip.meter = beats.meter;
+  clip.downbeats_s = beats.downbeats_s;
+  if (!beats.tempo_curve.empty()) clip.tempo = beats.tempo_curve;
+}
+
+std::vector<float> audio_envelope(const std::string& path, double rate_hz) {
+  if (!(rate_hz > 0.0)) throw Error(path, "the envelope rate must be > 0");
+  // 8 kHz is plenty for a loudness envelope and keeps the decoding cheap.
+  audio::StreamConfig sc;
+  sc.sample_rate = 8000;
+  audio::MonoStream in(path, sc);
+  const double per_bin = sc.sample_rate / rate_hz;
+  std::vector<float> env;
+  std::int64_t n = 0;
+  for (auto block = in.next(); !block.empty(); block = in.next()) {
+    for (float x : block) {
+      const auto bin = std::size_t(double(n++) / per_bin);
+      if (bin >= env.size()) env.resize(bin + 1, 0.0f);
+      env[bin] = std::max(env[bin], std::abs(x));
+    }
+  }
+  const float peak = env.empty() ? 0.0f : *std::max_element(env.begin(), env.end());
+  if (peak > 0.0f)
+    for (float& e : env) e /= peak;
+  return env;
 }
 
 robot::JointVector joints_at(const MotionClip& clip, Seconds t_s) {

@@ -343,6 +343,12 @@ MotionClip motion_clip(const LiveLog& log) {
     clip.poses.push_back({m.start_s, m.to_pose});
   }
   clip.bpm = !log.tempo.empty() ? log.tempo.back().bpm : 0.0;
+  // The tempo as the session heard it change, and its meter once known
+  // (bars are counted from the first move: the log has no downbeats).
+  for (const LiveTempo& t : log.tempo) {
+    if (t.bpm > 0.0) clip.tempo.push_back({t.at_s, t.bpm});
+    if (t.meter > 0) clip.meter = t.meter;
+  }
   clip.beats_per_move = log.header.beats_per_move;
   clip.duration_s = log.end_s.value_or(0.0);
   return clip;

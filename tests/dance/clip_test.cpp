@@ -3,7 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <vector>
+
+#include "robodance/audio/decoder.hpp"
 #include "robodance/error.hpp"
+#include "support/test_support.hpp"
 
 namespace robodance::dance {
 namespace {
@@ -20,6 +25,37 @@ TEST(VideoClipTest, JointsAndPoseAtInterpolate) {
   EXPECT_EQ(pose_at(clip, 1.5), "x");
   EXPECT_EQ(pose_at(clip, 2.0), "y");
   EXPECT_THROW(joints_at(MotionClip{}, 0.0), Error);
+}
+
+TEST(VideoClipTest, NextPoseAndTempo) {
+  MotionClip clip;
+  clip.poses = {{1.0, "x"}, {2.0, "y"}};
+  ASSERT_NE(next_pose_after(clip, 0.5), nullptr);
+  EXPECT_EQ(next_pose_after(clip, 0.5)->pose, "x");
+  EXPECT_EQ(next_pose_after(clip, 1.0)->pose, "y");
+  EXPECT_EQ(next_pose_after(clip, 2.0), nullptr);
+  clip.bpm = 100.0;
+  EXPECT_DOUBLE_EQ(tempo_at(clip, 5.0), 100.0);
+  clip.tempo = {{1.0, 120.0}, {3.0, 90.0}};
+  EXPECT_DOUBLE_EQ(tempo_at(clip, 0.0), 120.0);
+  EXPECT_DOUBLE_EQ(tempo_at(clip, 2.9), 120.0);
+  EXPECT_DOUBLE_EQ(tempo_at(clip, 3.0), 90.0);
+}
+
+TEST(VideoClipTest, EnvelopeOfAnAudioFile) {
+  // 1 s of silence, then 1 s of a tone at half scale, at 44.1 kHz.
+  test::TempDir dir;
+  const std::string wav = dir.file("tone.wav");
+  std::vector<float> x(88200, 0.0f);
+  for (std::size_t i = 44100; i < x.size(); ++i) x[i] = 0.5f * float(std::sin(2.0 * 3.14159265 * 440.0 * i / 44100.0));
+  audio::write_wav(wav, x, 44100, 1);
+  const std::vector<float> env = audio_envelope(wav, 50.0);
+  ASSERT_NEAR(double(env.size()), 100.0, 2.0);
+  EXPECT_LT(env[10], 0.05f);
+  EXPECT_LT(env[45], 0.05f);
+  EXPECT_GT(env[60], 0.9f);  // scaled: the loudest is 1
+  EXPECT_GT(env[95], 0.9f);
+  EXPECT_THROW(audio_envelope(dir.file("missing.wav")), Error);
 }
 
 }  // namespace

@@ -340,6 +340,10 @@ TEST(LiveDance, TheLogIsReadableAfterTheInputStopsAndSurvivesACutLine) {
   ASSERT_GT(clip.motion.size(), 10u);
   for (std::size_t i = 1; i < clip.motion.size(); ++i) ASSERT_GT(clip.motion[i].t_s, clip.motion[i - 1].t_s);
   EXPECT_LE(clip.motion.front().t_s, log.moves[0].start_s + 0.1);
+  // The tempo as the session heard it change (the video's local tempo).
+  ASSERT_FALSE(log.tempo.empty());
+  ASSERT_EQ(clip.tempo.size(), log.tempo.size());
+  EXPECT_DOUBLE_EQ(tempo_at(clip, log.tempo.back().at_s + 1.0), log.tempo.back().bpm);
 
   // A kill in the middle of a line: the reader skips it and says so.
   { std::ofstream(log_path, std::ios::app) << "{\"beat\": 14.2, \"bp"; }

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "robodance/beat/beats.hpp"
 #include "robodance/dance/choreography.hpp"
 #include "robodance/robot/backend.hpp"
 #include "robodance/units.hpp"
@@ -22,8 +23,20 @@ struct MotionClip {
   };
   std::vector<Label> poses;                ///< times increasing
   Bpm bpm = 0.0;
-  int beats_per_move = 4;                  ///< the beat-of-the-move boxes
+  int beats_per_move = 4;                  ///< beats a move spans
   Seconds duration_s = 0.0;                ///< 0: to the end of the motion
+  /// Local tempo, times increasing (each move's, or the tracker's curve);
+  /// empty: `bpm` throughout. See tempo_at().
+  std::vector<beat::TempoPoint> tempo;
+  int meter = 0;                           ///< beats per bar; 0: unknown (bars of beats_per_move)
+  /// Bar starts where the tracker found them; empty: bars are counted from
+  /// the first move (which starts on a downbeat when the tracker knew one).
+  std::vector<Seconds> downbeats_s;
+  /// The music's loudness for the waveform strip: the peak |sample| over
+  /// each 1 / envelope_hz from 0 s, scaled so the loudest is 1. Empty for a
+  /// silent video (the strip then shows only the beats).
+  std::vector<float> envelope;
+  double envelope_hz = 0.0;
 };
 
 /// The clip of a danced choreography: its recorded trace, the beats of its
@@ -38,6 +51,20 @@ MotionClip clip_moves(const Choreography& c);
 
 /// The pose shown at t_s (the last label at or before t_s; "" before the first).
 const std::string& pose_at(const MotionClip& clip, Seconds t_s);
+/// The pose that follows the one shown at t_s (the first label after t_s),
+/// or nullptr when none follows.
+const MotionClip::Label* next_pose_after(const MotionClip& clip, Seconds t_s);
+/// The tempo at t_s: the latest point of clip.tempo at or before t_s (the
+/// first point before it), clip.bpm when the clip has no tempo points.
+Bpm tempo_at(const MotionClip& clip, Seconds t_s);
+/// The tracker's bars and local tempo into the clip: meter, downbeats and,
+/// when `beats` has one, its tempo curve (instead of the moves' tempo).
+void add_bars(MotionClip& clip, const beat::Beats& beats);
+/// The envelope of an audio file for MotionClip::envelope: the peak |sample|
+/// of its mono mix over each 1 / rate_hz, scaled so the loudest is 1 (all
+/// zeros for silence). Streams the file (memory bounded by the result).
+/// Throws Error("PATH: ...") as audio::MonoStream does.
+std::vector<float> audio_envelope(const std::string& path, double rate_hz = 50.0);
 /// The measured joints at t_s, linearly interpolated in the trace (held
 /// before the first and after the last sample). Throws Error for an empty trace.
 robot::JointVector joints_at(const MotionClip& clip, Seconds t_s);

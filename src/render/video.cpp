@@ -7,6 +7,7 @@
 
 #include "ffmpeg_pipe.hpp"
 #include "image.hpp"
+#include "robodance/render/overlay.hpp"
 #include "robodance/error.hpp"
 #include "robodance/util/atomic_file.hpp"
 
@@ -14,8 +15,6 @@ namespace robodance::render {
 namespace {
 
 const char* const kWhat = "video";
-// A beat's flash fades with this time constant: gone before the next beat at 240 BPM.
-constexpr double kFlashDecay_s = 0.09;
 
 std::string clock_text(Seconds t) {
   char buf[32];
@@ -24,51 +23,105 @@ std::string clock_text(Seconds t) {
   return buf;
 }
 
+// The bottom strip (overlay.hpp): the envelope as bars (what was played
+// brighter), a tick per beat (short, from the top and the bottom edges;
+// downbeats across the strip, coloured), the white playhead.
+void draw_strip(Offscreen& off, const dance::MotionClip& clip, const OverlayState& o, Seconds t, int strip_h) {
+  const int w = off.width();
+  off.box(0, 0, w, strip_h, 0.05f, 0.06f, 0.09f, 0.88f);
+  const double from = o.window_from_s, span = o.window_to_s - o.window_from_s;
+  if (span <= 0.0) return;
+  const auto x_of = [&](Seconds s) { return int(std::lround((s - from) / span * w)); };
+  const int pad = std::max(1, strip_h / 10), mid = strip_h / 2, half = mid - pad;
+  off.box(0, mid, w, 1, 0.3f, 0.35f, 0.45f, 0.6f);
+
+  const auto& env = clip.envelope;
+  if (!env.empty() && clip.envelope_hz > 0.0) {
+    const int step = std::max(2, w / 320), bar_w = std::max(1, step - 1);
+    for (int x = 0; x < w; x += step) {
+      const Seconds t0 = from + span * x / w, t1 = from + span * (x + step) / w;
+      const auto i0 = long(std::floor(t0 * clip.envelope_hz)), i1 = long(std::ceil(t1 * clip.envelope_hz));
+      float v = 0.0f;
+      for (long i = std::max(0L, i0); i < std::min(long(env.size()), std::max(i1, i0 + 1)); ++i)
+        v = std::max(v, env[std::size_t(i)]);
+      const int hh = std::max(1, int(std::lround(v * half)));
+      if (t0 <= t)
+        off.box(x, mid - hh, bar_w, 2 * hh, 0.40f, 0.72f, 1.0f, 0.95f);
+      else
+        off.box(x, mid - hh, bar_w, 2 * hh, 0.30f, 0.40f, 0.55f, 0.9f);
+    }
+  }
+
+  const auto& b = clip.beats_s;
+  const int tick_w = std::max(1, w / 640), tick_h = std::max(2, strip_h * 3 / 10);
+  for (auto it = std::lower_bound(b.begin(), b.end(), from); it != b.end() && *it <= o.window_to_s; ++it) {
+    const int x = x_of(*it);
+    if (bar_beat(clip, std::size_t(it - b.begin())).beat == 1) {
+      off.box(x - tick_w, 0, 2 * tick_w, strip_h, 1.0f, 0.62f, 0.18f, 0.95f);
+    } else {
+      off.box(x - tick_w / 2, 0, tick_w, tick_h, 0.85f, 0.85f, 0.9f, 0.55f);
+      off.box(x - tick_w / 2, strip_h - tick_h, tick_w, tick_h, 0.85f, 0.85f, 0.9f, 0.55f);
+    }
+  }
+  const int head_w = std::max(2, w / 400);
+  off.box(std::clamp(int(std::lround(o.playhead * w)) - head_w / 2, 0, w - head_w), 0, head_w, strip_h, 1.0f, 1.0f,
+          1.0f, 1.0f);
+}
+
 void draw_overlays(Offscreen& off, const dance::MotionClip& clip, const dance::VideoConfig& cfg, Seconds t) {
   const int w = off.width(), h = off.height();
-  const auto& beats = clip.beats_s;
-  const auto after = std::upper_bound(beats.begin(), beats.end(), t + 1e-9);
-  const long last = long(after - beats.begin()) - 1;  // the latest beat at or before t
-  const double flash = last >= 0 ? std::exp(-(t - beats[std::size_t(last)]) / kFlashDecay_s) : 0.0;
+  const OverlayState o = overlay_at(clip, t, cfg.strip_window_s);
+  const OverlayLayout layout = overlay_layout(w, h);
+  const int strip_h = cfg.strip ? layout.strip_h : 0;
+  if (cfg.strip) draw_strip(off, clip, o, t, strip_h);
 
   if (cfg.beat_indicator) {
-    // A bar along the bottom edge that flashes on each beat...
-    const int bar = std::max(3, h / 45);
-    if (flash > 0.02) off.box(0, 0, w, bar, 1.0f, 0.78f, 0.15f, float(0.9 * flash));
-    // ...and one box per beat of the move, the current one lit.
-    const int per_move = std::max(1, clip.beats_per_move);
-    long first_of_move = 0;
-    {
-      const auto lab = std::upper_bound(clip.poses.begin(), clip.poses.end(), t,
-                                        [](Seconds x, const dance::MotionClip::Label& l) { return x < l.from_s; });
-      if (lab != clip.poses.begin()) {
-        const Seconds from = std::prev(lab)->from_s;
-        first_of_move = long(std::lower_bound(beats.begin(), beats.end(), from - 1e-3) - beats.begin());
-      }
-    }
-    const long in_move = last >= first_of_move ? (last - first_of_move) % per_move : -1;
-    const int s = std::max(6, h / 16), gap = std::max(3, s / 3);
-    const int x0 = w - per_move * (s + gap) - gap, y0 = bar + gap;
-    for (int k = 0; k < per_move; ++k) {
-      const int grow = (k == in_move) ? int(0.25 * s * flash) : 0;
-      const int x = x0 + k * (s + gap) - grow / 2, y = y0 - grow / 2;
-      if (k == in_move)
-        off.box(x, y, s + grow, s + grow, 1.0f, 0.78f, 0.15f, float(0.55 + 0.45 * flash));
+    // A dark band along the top of the strip (the bottom edge without it)
+    // that flashes on each beat: its lower half, the whole of it (and
+    // whiter) on a downbeat...
+    const int band = o.downbeat ? 2 * layout.flash_h : layout.flash_h;
+    off.box(0, strip_h, w, 2 * layout.flash_h, 0.05f, 0.06f, 0.09f, 0.88f);
+    if (o.flash > 0.02) {
+      if (o.downbeat)
+        off.box(0, strip_h, w, band, 1.0f, 0.9f, 0.55f, float(0.95 * o.flash));
       else
-        off.box(x, y, s, s, 0.85f, 0.85f, 0.9f, 0.25f);
+        off.box(0, strip_h, w, band, 1.0f, 0.78f, 0.15f, float(0.9 * o.flash));
+    }
+    // ...and one box per beat of the bar above it, the current one lit.
+    const int per_bar = beats_per_bar(clip);
+    const int s = std::max(6, h / 16), gap = std::max(3, s / 3);
+    const int x0 = w - per_bar * (s + gap) - gap, y0 = strip_h + 2 * layout.flash_h + 2 * gap;
+    off.box(x0 - gap, y0 - gap, per_bar * (s + gap) + gap, s + 2 * gap, 0.05f, 0.06f, 0.09f, 0.6f);
+    for (int k = 0; k < per_bar; ++k) {
+      const bool lit = k == o.beat - 1;
+      const int grow = lit ? int(0.25 * s * o.flash) : 0;
+      const int x = x0 + k * (s + gap) - grow / 2, y = y0 - grow / 2;
+      if (lit)
+        off.box(x, y, s + grow, s + grow, 1.0f, k == 0 ? 0.9f : 0.78f, k == 0 ? 0.55f : 0.15f,
+                float(0.55 + 0.45 * o.flash));
+      else
+        off.box(x, y, s, s, 0.85f, 0.85f, 0.9f, k == 0 ? 0.4f : 0.25f);
     }
   }
   if (cfg.captions) {
-    const std::string& pose = dance::pose_at(clip, t);
-    char bpm[32];
-    std::snprintf(bpm, sizeof bpm, "%.1f BPM", clip.bpm);
-    const std::string shown = pose.empty() ? std::string("-") : pose;
-    const std::string tempo = clip.bpm > 0 ? bpm : "-";
+    const std::string pose = o.pose.empty() ? std::string("-") : o.pose;
+    std::string next = o.next_pose.empty() ? std::string("-") : o.next_pose;
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.1f BPM", o.bpm);
+    const std::string tempo = o.bpm > 0 ? buf : "-";
+    std::snprintf(buf, sizeof buf, "bar %d beat %d", o.bar, o.beat);
+    const std::string count = o.bar > 0 ? buf : "-";
     if (h >= 400) {
-      off.text("pose\ntempo\ntime", shown + "\n" + tempo + "\n" + clock_text(t), mjGRID_TOPLEFT);
+      if (o.beats_to_next > 0) next += " in " + std::to_string(o.beats_to_next) + (o.beats_to_next == 1 ? " beat" : " beats");
+      off.text("pose\nnext\ntempo\ncount\ntime",
+               pose + "\n" + next + "\n" + tempo + "\n" + count + "\n" + clock_text(t) + " / " +
+                   clock_text(clip_length(clip)),
+               mjGRID_TOPLEFT);
       off.text(cfg.title.empty() ? "robodance" : cfg.title, "", mjGRID_TOPRIGHT);
     } else {  // a small frame: one compact line
-      off.text(shown + "  " + tempo, "", mjGRID_TOPLEFT, false);
+      std::snprintf(buf, sizeof buf, "bar %d.%d", o.bar, o.beat);
+      off.text(pose + " > " + next + "  " + tempo + (o.bar > 0 ? std::string("  ") + buf : std::string()), "",
+               mjGRID_TOPLEFT, false);
     }
   }
 }

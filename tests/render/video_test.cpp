@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +16,7 @@
 
 #include "robodance/audio/decoder.hpp"
 #include "robodance/error.hpp"
+#include "robodance/render/overlay.hpp"
 #include "robodance/robot/command.hpp"
 #include "robodance/robot/poses.hpp"
 #include "support/test_support.hpp"
@@ -152,6 +154,77 @@ TEST_F(VideoTest, PosterAndPoseSheetAreNotBlank) {
   const auto s = frames_of(sheet, 384, std::stoi(p.at("video.height")));
   ASSERT_EQ(s.size(), 1u);
   EXPECT_GT(stddev(s[0]), 20.0);
+}
+
+// The frame's rows [top, bottom) (top first), as RGB bytes.
+std::vector<unsigned char> rows(const std::vector<unsigned char>& frame, int w, int top, int bottom) {
+  return {frame.begin() + std::ptrdiff_t(top) * w * 3, frame.begin() + std::ptrdiff_t(bottom) * w * 3};
+}
+
+double mean(const std::vector<unsigned char>& px) {
+  double s = 0;
+  for (unsigned char c : px) s += c;
+  return px.empty() ? 0.0 : s / double(px.size());
+}
+
+/// The column of the band (rows of frame) with the most white pixels: the playhead.
+int whitest_column(const std::vector<unsigned char>& band, int w) {
+  const int h = int(band.size() / (std::size_t(w) * 3));
+  int best = -1, best_n = -1;
+  for (int x = 0; x < w; ++x) {
+    int n = 0;
+    for (int y = 0; y < h; ++y) {
+      const unsigned char* p = &band[(std::size_t(y) * w + x) * 3];
+      n += std::min({p[0], p[1], p[2]}) > 200;
+    }
+    if (n > best_n) best = x, best_n = n;
+  }
+  return best;
+}
+
+TEST_F(VideoTest, PosterShowsTheStripWithAMovingPlayhead) {
+  clip.envelope_hz = 50.0;
+  for (int k = 0; k < 125; ++k) clip.envelope.push_back(float(0.3 + 0.7 * std::abs(std::sin(0.2 * k))));
+  const int w = cfg.width, h = cfg.height;
+  const int strip_h = render::overlay_layout(w, h).strip_h;
+  auto poster = [&](Seconds t, const VideoConfig& c, const std::string& name) {
+    render_poster(sim, clip, t, dir.file(name), c);
+    const auto f = frames_of(dir.file(name), w, h);
+    EXPECT_EQ(f.size(), 1u);
+    return f.empty() ? std::vector<unsigned char>(std::size_t(w) * h * 3) : f[0];
+  };
+  VideoConfig plain = cfg;
+  plain.strip = false;
+  const auto without = poster(0.5, plain, "plain.png");
+  const auto early = poster(0.5, cfg, "early.png"), late = poster(2.0, cfg, "late.png");
+  const auto band = rows(early, w, h - strip_h, h);
+  // The strip is drawn: the bottom band is not the scene, and not one flat colour.
+  EXPECT_GT(mean_abs_diff(band, rows(without, w, h - strip_h, h)), 10.0);
+  EXPECT_GT(stddev(band), 10.0);
+  // The scene above it is the same with or without the strip (the captions
+  // and beat boxes aside: compare the middle rows).
+  EXPECT_LT(mean_abs_diff(rows(early, w, h / 3, h / 2), rows(without, w, h / 3, h / 2)), 1.0);
+  // The clip (2.5 s) is shorter than the window: shown whole, the playhead
+  // at t / 2.5 of the width.
+  const int x_early = whitest_column(band, w), x_late = whitest_column(rows(late, w, h - strip_h, h), w);
+  EXPECT_NEAR(x_early, 0.2 * w, 6.0);
+  EXPECT_NEAR(x_late, 0.8 * w, 6.0);
+  EXPECT_GT(x_late, x_early + w / 4);
+}
+
+TEST_F(VideoTest, FlashIsBrighterOnABeatThanHalfABeatLater) {
+  const int w = cfg.width, h = cfg.height;
+  const render::OverlayLayout l = render::overlay_layout(w, h);
+  auto flash_band = [&](Seconds t, const std::string& name) {
+    render_poster(sim, clip, t, dir.file(name), cfg);
+    const auto f = frames_of(dir.file(name), w, h);
+    EXPECT_EQ(f.size(), 1u);
+    return f.empty() ? 0.0 : mean(rows(f[0], w, h - l.strip_h - l.flash_h, h - l.strip_h));
+  };
+  // Beats at 0.25 + 0.5 k: 1.25 s is one (beat 3 of bar 1), 1.5 s half a beat later.
+  const double on = flash_band(1.25, "on.png"), off = flash_band(1.5, "off.png");
+  EXPECT_GT(on, off + 20.0) << on << " vs " << off;
+  EXPECT_GT(flash_band(1.27, "near.png"), off + 10.0);
 }
 
 TEST_F(VideoTest, FailuresLeaveNoFileBehind) {

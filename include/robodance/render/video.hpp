@@ -2,7 +2,9 @@
 /// The dance as a video: the robot's simulated motion (MuJoCo, rendered
 /// headless through OSMesa on Mesa's software rasteriser), lit, from a fixed
 /// camera that frames the whole robot, with the music, a flash on every beat,
-/// the current pose name and the tempo. Frames go raw to an `ffmpeg` child
+/// the tempo, bar and beat, the pose now and the next one, and along the
+/// bottom a strip with the music's envelope, the beats and a moving playhead
+/// (what is drawn when: robodance/render/overlay.hpp). Frames go raw to an `ffmpeg` child
 /// that encodes H.264 and muxes the audio as AAC into an mp4 (-shortest).
 ///
 /// Every file is written under a temp name beside the target and renamed on
@@ -35,8 +37,10 @@ struct VideoConfig {
   int crf = 20;                     ///< x264 quality (lower: better, bigger)
   std::string x264_preset = "veryfast";
   int audio_bitrate_kbps = 160;
-  bool beat_indicator = true;       ///< flash and beat-of-the-move boxes on every beat
-  bool captions = true;             ///< pose name, tempo, time
+  bool beat_indicator = true;       ///< flash and beat-of-the-bar boxes on every beat
+  bool captions = true;             ///< pose now and next, tempo, bar and beat, time
+  bool strip = true;                ///< the bottom strip: envelope, beat ticks, playhead (render/overlay.hpp)
+  Seconds strip_window_s = 8.0;     ///< the strip's scrolling window [s]; <= 0: the whole track
   std::string title;                ///< shown with the captions (e.g. the song's name)
   std::string ffmpeg = "ffmpeg";    ///< program to run (looked up in PATH)
 };

@@ -199,7 +199,8 @@ void run_dance(const DanceOptions& o) {
   if (player) player->stop();  // the dance ends with its last full move
   dance::write_choreography(ch, o.out);
   if (!o.trajectory.empty()) dance::write_trajectory_csv(ch, o.trajectory);
-  render_dance(ch, *backend, poses, o.file, std::filesystem::path(o.file).filename().string(), o.video);
+  render_dance(ch, *backend, poses, o.file, std::filesystem::path(o.file).filename().string(), o.video,
+               &track.beats);
   int plus2 = 0;
   for (const auto& m : ch.moves) plus2 += m.reward >= 2.0;
   std::printf("danced %zu moves at %.1f BPM (%s policy): %d%% earned +2, %d distinct poses (%.1f a minute)\n",

@@ -5,11 +5,13 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <utility>
 
 #include "common.hpp"
 #include "robodance/dance/export.hpp"
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/warning.hpp"
 #ifdef ROBODANCE_HAVE_MUJOCO
 #include "robodance/render/video.hpp"
 #include "robodance/robot_mujoco/mujoco_backend.hpp"
@@ -32,9 +34,22 @@ namespace {
   throw Error(what, "this build has no MuJoCo renderer (install libmujoco-dev and libosmesa6-dev, then rebuild)");
 }
 #else
-void render_clip(robot::MujocoBackend& sim, const dance::MotionClip& clip, const std::string& audio_path,
+// The music's envelope for the video's bottom strip, read with the project's
+// decoder; a file it cannot read (ffmpeg may still mux it) leaves the strip
+// with the beats only.
+constexpr double kEnvelopeHz = 50.0;
+
+void render_clip(robot::MujocoBackend& sim, dance::MotionClip clip, const std::string& audio_path,
                  const std::string& title, const VideoOptions& o) {
   const auto [w, h] = parse_size(o.size);
+  if (!audio_path.empty() && clip.envelope.empty()) {
+    try {
+      clip.envelope = dance::audio_envelope(audio_path, kEnvelopeHz);
+      clip.envelope_hz = kEnvelopeHz;
+    } catch (const Error& e) {
+      util::warn(std::string("video: no waveform in the strip (") + e.what() + ")");
+    }
+  }
   dance::VideoConfig cfg;
   cfg.width = w;
   cfg.height = h;
@@ -61,20 +76,23 @@ void add_video_options(CLI::App* cmd, VideoOptions& o) {
 }
 
 void render_dance(const dance::Choreography& dance, robot::Backend& backend, const robot::PoseSet& poses,
-                  const std::string& audio_path, const std::string& title, const VideoOptions& o) {
+                  const std::string& audio_path, const std::string& title, const VideoOptions& o,
+                  const beat::Beats* beats) {
   if (o.video.empty() && o.poster.empty()) return;
 #ifdef ROBODANCE_HAVE_MUJOCO
   (void)poses;
   // The video shows the motion the backend measured, so a move that fell
   // short in simulation is seen to fall short.
+  dance::MotionClip clip = dance::clip_from(dance);
+  if (beats) dance::add_bars(clip, *beats);  // the tracker's bars and tempo curve
   if (auto* sim = dynamic_cast<robot::MujocoBackend*>(&backend)) {
-    render_clip(*sim, dance::clip_from(dance), audio_path, title, o);
+    render_clip(*sim, std::move(clip), audio_path, title, o);
   } else {
     robot::MujocoBackend viewer(backend.model());
-    render_clip(viewer, dance::clip_from(dance), audio_path, title, o);
+    render_clip(viewer, std::move(clip), audio_path, title, o);
   }
 #else
-  (void)dance, (void)backend, (void)poses, (void)audio_path, (void)title;
+  (void)dance, (void)backend, (void)poses, (void)audio_path, (void)title, (void)beats;
   no_renderer(o.video.empty() ? "--poster" : "--video");
 #endif
 }

@@ -19,9 +19,11 @@ struct VideoOptions {
 /// Adds --video, --poster, --size to a subcommand.
 void add_video_options(CLI::App* cmd, VideoOptions& o);
 
-/// Renders what `backend` did in `dance` (its recorded trace) with the music of `audio_path`.
+/// Renders what `backend` did in `dance` (its recorded trace) with the music of
+/// `audio_path`; `beats` (nullable), the track's, gives the bars and the local tempo.
 void render_dance(const dance::Choreography& dance, robot::Backend& backend, const robot::PoseSet& poses,
-                  const std::string& audio_path, const std::string& title, const VideoOptions& o);
+                  const std::string& audio_path, const std::string& title, const VideoOptions& o,
+                  const beat::Beats* beats = nullptr);
 
 /// All poses in a grid with their names.
 void render_sheet(const robot::PoseSet& poses, const std::string& png_path);

@@ -1,4 +1,5 @@
 // robodance learn | dance: the paper's second system on the command line.
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -16,6 +17,7 @@
 #include "robodance/error.hpp"
 #include "robodance/learn/qlearning.hpp"
 #include "robodance/learn/qtable.hpp"
+#include "robodance/robot/kinematic_backend.hpp"
 #include "robodance/robot/poses.hpp"
 #ifdef ROBODANCE_HAVE_ROS
 #include "robodance/robot_ros/ros_backend.hpp"
@@ -44,6 +46,7 @@ struct DanceOptions {
   std::string out, trajectory, policy = "varied";
   VideoOptions video;
   bool play = false;
+  bool learn_on_robot = false;
   std::string audio_device;
   std::uint64_t seed = 1;
   learn::QLearningConfig q;
@@ -74,6 +77,19 @@ robot::PoseSet poses_for(const robot::Model& model, const std::string& poses_fil
 
 learn::LearningResult run_learning(robot::Backend& backend, const robot::PoseSet& poses, const Track& track,
                                    const learn::QLearningConfig& cfg) {
+  if (backend.real_time()) {
+    // Real time on a real robot: a line every few moves with the time left,
+    // terminal or not (the run takes most of an hour).
+    const auto t0 = std::chrono::steady_clock::now();
+    std::fprintf(stderr, "robodance: learning %d moves on the %s backend in real time\n", cfg.moves,
+                 backend.name().c_str());
+    return learn::learn(backend, poses, track.beat_period_s, cfg, [&](int done, int total) {
+      if (done % 10 != 0 && done != total) return;
+      const double spent = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::fprintf(stderr, "robodance: learning on the robot: %d/%d moves, %.0f min left\n", done, total,
+                   spent / done * (total - done) / 60.0);
+    });
+  }
   Progress progress("learning", cfg.moves);
   auto result = learn::learn(backend, poses, track.beat_period_s, cfg, [&](int done, int total) {
     if (done % 20 == 0 || done == total) progress.update(done, "moves");
@@ -182,8 +198,18 @@ void run_dance(const DanceOptions& o) {
   const Track track = beats_of(o.file, o.method);
   learn::QTable table;
   if (o.q_file.empty()) {
-    // No table given: learn one for this track first, as the paper did.
-    const auto r = run_learning(*backend, poses, track, o.q);
+    // No table given: learn one for this track first, as the paper did --
+    // on a real robot in its kinematic simulator (seconds, not 40 minutes of
+    // the robot's time), unless asked to learn on the robot itself.
+    std::unique_ptr<robot::Backend> simulator;
+    robot::Backend* learner = backend.get();
+    if (backend->real_time() && !o.learn_on_robot) {
+      simulator = std::make_unique<robot::KinematicBackend>(backend->model());
+      learner = simulator.get();
+      std::cerr << "robodance: learning in the kinematic simulator of the robot (--learn-on-robot learns on the "
+                << backend->name() << " backend itself, in real time)\n";
+    }
+    const auto r = run_learning(*learner, poses, track, o.q);
     std::cerr << summary(r, track);
     table = r.table;
   } else {
@@ -238,6 +264,9 @@ void register_robot_commands(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--dance-seed", d.seed, "Seed of the varied policy")->capture_default_str();
   add_video_options(c, d.video);
+  c->add_flag("--learn-on-robot", d.learn_on_robot,
+              "Without --q on a real robot (--backend ros): learn on the robot itself, in real time, as the paper "
+              "did (about 40 minutes for 1000 moves); default: learn in its kinematic simulator, then dance on it");
   c->add_flag("--play", d.play,
               "Play the track on the sound card and dance to what the room hears (--backend ros)");
   c->add_option("--audio-device", d.audio_device,

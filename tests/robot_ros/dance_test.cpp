@@ -11,6 +11,7 @@
 #include "robodance/robot/poses.hpp"
 #include "robodance/robot_ros/ros_backend.hpp"
 #include "ros_test_env.hpp"
+#include "support/test_support.hpp"
 
 namespace {
 
@@ -75,6 +76,27 @@ TEST_F(RosDance, EightMovesOnTheBeat) {
       EXPECT_LE(m.start_lag_s[std::size_t(a)], 0.020) << "move " << k;
     }
   }
+}
+
+// `robodance dance --backend ros` without a table learns in the kinematic
+// simulator (seconds; on the robot it would take most of an hour) and then
+// dances on the robot (here the simulated one at the default names).
+TEST_F(RosDance, TheCommandLearnsInTheSimulatorThenDancesOnTheRobot) {
+  rt::SimChild robot("/robot");
+  ASSERT_TRUE(robot.running());
+  robodance::test::TempDir dir;
+  const std::string wav = dir.file("track.wav"), out = dir.file("dance.json");
+  const std::string cli = ROBODANCE_CLI;
+  ASSERT_EQ(robodance::test::run_command(cli + " example -o '" + wav + "' --bpm 120 --duration 12").status, 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto r = robodance::test::run_command(cli + " dance '" + wav +
+                                              "' --backend ros --moves 300 -o '" + out + "'");
+  const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("learning in the kinematic simulator"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("danced"), std::string::npos) << r.out;
+  // 300 moves on the robot would take 12 minutes; the dance itself is the 12 s track.
+  EXPECT_LT(took_s, 90.0);
 }
 
 // The robot process dies mid-dance: robodance stops within a second with a

@@ -7,9 +7,12 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <sstream>
 #include <system_error>
 
+#include "quiet_stderr.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/warning.hpp"
 
 namespace robodance::audio {
 namespace {
@@ -99,10 +102,21 @@ struct Decoder::Impl {
     info.path = path;
     check_is_readable_file(path);
     SF_INFO sfi{};
-    file = sf_open(path.c_str(), SFM_READ, &sfi);
-    // sf_strerror(nullptr) is libsndfile's last open error (a global: under
-    // concurrent opens the reason may belong to another file; the path is ours).
-    if (!file) throw Error(path, std::string("not an audio file libsndfile can read (") + sf_strerror(nullptr) + ")");
+    std::string reason;
+    {
+      // libmpg123 (inside libsndfile) prints "Note: Illegal Audio-MPEG-Header"
+      // while probing a file that is not MP3; the user gets one line of ours.
+      detail::QuietStderr quiet;
+      file = sf_open(path.c_str(), SFM_READ, &sfi);
+      // libsndfile's last open error, read under the same lock, so it is this file's.
+      if (!file) reason = sf_strerror(nullptr);
+    }
+    if (!file) {
+      // Its MPEG probe ends in "File does not exist or is not a regular
+      // file", wrong for a file we have just opened: say what it means.
+      if (reason.find("does not exist") != std::string::npos) reason = "no format it reads recognises the data";
+      throw Error(path, "not an audio file libsndfile can read (" + reason + ")");
+    }
     info.sample_rate = sfi.samplerate;
     info.channels = sfi.channels;
     info.frames = std::max<sf_count_t>(sfi.frames, 0);
@@ -111,7 +125,31 @@ struct Decoder::Impl {
     if (info.channels < 1) fail("no channels");
     if (info.sample_rate < kMinSampleRate || info.sample_rate > kMaxSampleRate)
       fail("sample rate " + std::to_string(info.sample_rate) + " Hz is outside 8..192 kHz");
+    check_truncation();
     if (info.frames == 0) fail("no audio frames");
+  }
+
+  // A WAV or AIFF whose header promises more audio than the file holds:
+  // libsndfile reads what is there and notes it in its log ("data : 882000
+  // (should be 399956)"). Say so, and analyse what is there.
+  void check_truncation() {
+    char log[4096] = {};
+    sf_command(file, SFC_GET_LOG_INFO, log, sizeof log);
+    std::istringstream lines(log);
+    for (std::string l; std::getline(lines, l);) {
+      if (l.rfind("data : ", 0) != 0 && l.rfind("SSND : ", 0) != 0) continue;
+      long long promised = 0, held = 0;
+      if (std::sscanf(l.c_str() + 7, "%lld (should be %lld)", &promised, &held) != 2 || !(promised > held)) continue;
+      const double rate = info.sample_rate > 0 ? info.sample_rate : 1;
+      const double found_s = double(info.frames) / rate;
+      const double promised_s = held > 0 ? found_s * double(promised) / double(held) : 0.0;
+      if (info.frames == 0) fail("truncated: the header promises audio, the file holds none");
+      char msg[160];
+      std::snprintf(msg, sizeof msg, "truncated: the header promises %.1f s of audio, the file holds %.1f s; analysing that",
+                    promised_s, found_s);
+      util::warn(info.path + ": " + msg);
+      return;
+    }
   }
   ~Impl() {
     if (file) sf_close(file);

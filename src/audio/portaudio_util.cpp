@@ -23,21 +23,6 @@ int channels(const PaDeviceInfo* d, Direction dir) {
 
 }  // namespace
 
-QuietStderr::QuietStderr() {
-  std::fflush(stderr);
-  saved_ = ::dup(2);
-  const int null = ::open("/dev/null", O_WRONLY);
-  if (saved_ >= 0 && null >= 0) ::dup2(null, 2);
-  if (null >= 0) ::close(null);
-}
-
-QuietStderr::~QuietStderr() {
-  if (saved_ < 0) return;
-  std::fflush(stderr);
-  ::dup2(saved_, 2);
-  ::close(saved_);
-}
-
 Session::Session(const char* what) {
   QuietStderr quiet;
   if (const PaError e = Pa_Initialize(); e != paNoError)

@@ -7,20 +7,13 @@
 #include <string>
 #include <vector>
 
+#include "quiet_stderr.hpp"
+
 namespace robodance::audio::pa {
 
 /// ALSA prints its probing of absent cards to stderr while PortAudio starts;
 /// the user gets our one-line error instead.
-class QuietStderr {
- public:
-  QuietStderr();
-  ~QuietStderr();
-  QuietStderr(const QuietStderr&) = delete;
-  QuietStderr& operator=(const QuietStderr&) = delete;
-
- private:
-  int saved_ = -1;
-};
+using detail::QuietStderr;
 
 /// Pa_Initialize / Pa_Terminate (PortAudio counts them). Throws
 /// Error("WHAT: cannot start PortAudio (...)").

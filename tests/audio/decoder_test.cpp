@@ -3,11 +3,15 @@
 // error that names the file.
 #include "robodance/audio/decoder.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 
 #include "audio/sndfile_fixture.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/warning.hpp"
 #include "support/test_support.hpp"
 
 namespace robodance::audio {
@@ -201,6 +205,59 @@ TEST(DecoderErrors, RandomBytes) {
     test::write_bytes(path, test::random_bytes(50000, seed));
     expect_error(path, "not an audio file libsndfile can read (");
   }
+}
+
+std::string read_all(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Whatever libmpg123 says while libsndfile probes a file that is not MP3
+// ("Note: Illegal Audio-MPEG-Header ...") stays off the terminal, and the
+// reason given is not libsndfile's "File does not exist".
+TEST(DecoderErrors, AFakeMp3IsOneLineOfOursAndNoLibraryChatter) {
+  TempDir dir;
+  const std::string path = dir.file("song.mp3");
+  test::write_bytes(path, "hello, this is text and not an mp3 at all\n");
+  const std::string err_file = dir.file("stderr.txt");
+  std::fflush(stderr);
+  const int saved = ::dup(2);
+  const int fd = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  ::dup2(fd, 2);
+  const std::string message = error_of(path);
+  std::fflush(stderr);
+  ::dup2(saved, 2);
+  ::close(saved);
+  ::close(fd);
+  EXPECT_EQ(read_all(err_file), "");
+  EXPECT_EQ(message.rfind(path + ": not an audio file libsndfile can read (", 0), 0u) << message;
+  EXPECT_EQ(message.find("does not exist"), std::string::npos) << message;
+}
+
+// A WAV cut short (its header promises 2 s, the file holds 0.5 s): a warning
+// naming the file and both lengths, and the audio that is there is read.
+TEST(DecoderErrors, ATruncatedWavSaysSoAndReadsWhatIsThere) {
+  TempDir dir;
+  const std::string full = dir.file("full.wav"), cut = dir.file("cut.wav");
+  write_wav(full, test::sine(440.0, 0.5, 2.0, 8000), 8000, 1);
+  const std::string bytes = read_all(full);
+  test::write_bytes(cut, bytes.substr(0, 44 + 2 * 4000));  // 16-bit mono: 0.5 s of samples
+  std::vector<std::string> warnings;
+  const auto previous = util::set_warning_sink([&](std::string_view w) { warnings.emplace_back(w); });
+  std::size_t frames = 0;
+  {
+    Decoder d(cut);
+    std::vector<float> buf;
+    for (std::size_t n; (n = d.read(buf, 1024)) > 0;) frames += n;
+  }
+  util::set_warning_sink(previous);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find(cut + ": truncated: the header promises 2.0 s of audio, the file holds 0.5 s"),
+            std::string::npos) << warnings[0];
+  EXPECT_EQ(frames, 4000u);
+  // Nothing but the header: an error, not an empty analysis.
+  test::write_bytes(cut, bytes.substr(0, 44));
+  expect_error(cut, "truncated: the header promises audio, the file holds none");
 }
 
 TEST(DecoderErrors, HeaderWithoutFrames) {

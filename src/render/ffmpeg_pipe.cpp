@@ -49,7 +49,14 @@ FfmpegPipe::FfmpegPipe(const std::string& program, const std::vector<std::string
   std::vector<char*> argv;
   for (std::string& a : all) argv.push_back(a.data());
   argv.push_back(nullptr);
-  const int rc = posix_spawnp(&pid_, program.c_str(), &fa, nullptr, argv.data(), environ);
+  // A process group of its own: the terminal's Ctrl-C reaches robodance,
+  // which stops the render and this child in order (no half-written mp4).
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+  posix_spawnattr_setpgroup(&attr, 0);
+  const int rc = posix_spawnp(&pid_, program.c_str(), &fa, &attr, argv.data(), environ);
+  posix_spawnattr_destroy(&attr);
   posix_spawn_file_actions_destroy(&fa);
   ::close(sv[1]);
   if (rc != 0) {

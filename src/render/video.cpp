@@ -10,6 +10,7 @@
 #include "robodance/render/overlay.hpp"
 #include "robodance/error.hpp"
 #include "robodance/util/atomic_file.hpp"
+#include "robodance/util/interrupt.hpp"
 
 namespace robodance::render {
 namespace {
@@ -176,6 +177,8 @@ void render_video(const robot::MujocoBackend& sim, const MotionClip& clip, const
   const Seconds duration = clip.duration_s > 0.0 ? clip.duration_s : clip.motion.back().t_s;
   const long frames = std::max(1L, std::lround(duration * cfg.fps));
 
+  // Ctrl-C from here on unwinds (the temp file goes, the old video stays).
+  util::InterruptScope interrupt;
   util::AtomicFile out(mp4_path);  // an unwritable target fails here, before any work
   render::Offscreen off(sim.mj_model(), cfg.width, cfg.height);
   render::FrameContext fc{&sim, &clip, &cfg, render::clip_camera(sim, clip, double(cfg.width) / cfg.height), {}};
@@ -196,11 +199,14 @@ void render_video(const robot::MujocoBackend& sim, const MotionClip& clip, const
 
   std::vector<unsigned char> rgb;
   for (long k = 0; k < frames; ++k) {
+    util::throw_if_interrupted(mp4_path);
     render::draw_frame(off, fc, double(k) / cfg.fps, rgb);
     ffmpeg.write(rgb.data(), rgb.size());
     if (progress) progress(double(k + 1) / double(frames));
   }
+  util::throw_if_interrupted(mp4_path);
   ffmpeg.finish();
+  util::throw_if_interrupted(mp4_path);
   out.commit();
 }
 

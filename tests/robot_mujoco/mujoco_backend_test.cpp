@@ -3,7 +3,9 @@
 #include "robodance/robot_mujoco/mujoco_backend.hpp"
 
 #include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
 
+#include <limits>
 #include <optional>
 
 #include "robodance/error.hpp"
@@ -129,6 +131,20 @@ TEST_F(MujocoBackendTest, RefusesWhatTheKinematicBackendRefuses) {
   // A command can only come from the gate; one made for another robot has the wrong size.
   const Model small = test::small_model();
   EXPECT_THROW(sim.execute(make_move_command(small, JointVector::Zero(small.nq()), JointVector::Zero(small.nq()), 5.0, 2.0)), Error);
+}
+
+// MuJoCo's own checks (a non-finite or huge velocity, acceleration, ...)
+// reset the simulation and count a warning (mjData.warning): that is a fault
+// of the move, named, never a silent jump of the arms.
+TEST_F(MujocoBackendTest, MujocoWarningsAreAFaultOfTheMove) {
+  sim.go_to(pose("home"));
+  EXPECT_EQ(sim.execute(make_move_command(model, sim.observe(), pose("arms_up"), 0.0, 3.0)).fault, "");
+  // Corrupt the physics state the way an unstable simulation does.
+  auto* d = const_cast<mjData_*>(sim.mj_data());
+  d->qvel[0] = std::numeric_limits<double>::quiet_NaN();
+  const MoveResult r = sim.execute(make_move_command(model, sim.observe(), pose("home"), 3.0, 3.0));
+  EXPECT_NE(r.fault.find("MuJoCo warning: "), std::string::npos) << r.fault;
+  EXPECT_NE(r.fault.find("QVEL"), std::string::npos) << r.fault;
 }
 
 TEST_F(MujocoBackendTest, AgreesWithTheKinematicBackendOnAFixedSetOfMoves) {

@@ -5,6 +5,8 @@ include(CMakePackageConfigHelpers)
 install(TARGETS robodance_core ${ROBODANCE_CORE_LAYERS} robodance_warnings EXPORT robodanceTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS robodance RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# Baxter's meshes (found at run time by robot::baxter_mesh_dir()).
+install(DIRECTORY data/baxter_meshes DESTINATION ${CMAKE_INSTALL_DATADIR}/robodance)
 # The headers of the installed layers only (each its own folder) and the
 # top-level ones they all share: the optional backends (MuJoCo, ROS, video)
 # are not installed, so neither are their headers.

@@ -46,6 +46,11 @@ endfunction()
 robodance_embed_model(beat_tcn.rdnn builtin_network_bytes)
 robodance_embed_model(beat_tcn_causal.rdnn builtin_causal_network_bytes)
 robodance_layer(robot DEPS robodance_util Eigen3::Eigen PRIVATE_DEPS urdfdom::urdfdom_model)
+# Where baxter() finds its meshes (data/baxter_meshes): the build tree's
+# source folder, or the install's share/robodance (see baxter_mesh_dir()).
+include(GNUInstallDirs)
+target_compile_definitions(robodance_robot PRIVATE ROBODANCE_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+                                                   ROBODANCE_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/robodance")
 robodance_layer(learn DEPS robodance_robot PRIVATE_DEPS nlohmann_json::nlohmann_json)
 robodance_layer(dance DEPS robodance_beat robodance_learn nlohmann_json::nlohmann_json PRIVATE_DEPS PkgConfig::CAIRO)
 

@@ -1,6 +1,10 @@
 // Baxter from Rethink Robotics' kinematic facts (baxter_description 1.2.0),
 // written out here so the project needs no URDF to run.
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <numbers>
 
 #include "robodance/robot/kinematics.hpp"
@@ -64,6 +68,100 @@ std::vector<Capsule> link_capsules(int i) {
   }
 }
 
+// Looks, from baxter_description's URDF: each link's mesh (data/baxter_meshes/,
+// the URDF's STL meshes simplified) in the link's frame, and its colour.
+constexpr std::array<float, 4> kDarkRed{0.5f, 0.1f, 0.1f, 1.0f};     // the URDF's "darkred" housings
+constexpr std::array<float, 4> kBlack{0.1f, 0.1f, 0.1f, 1.0f};       // the wrist ("lightgrey" .1 .1 .1)
+constexpr std::array<float, 4> kDarkGray{0.2f, 0.2f, 0.2f, 1.0f};    // head, pedestal, sonar ring
+constexpr std::array<float, 4> kTorsoGray{0.26f, 0.26f, 0.28f, 1.0f}; // the torso (its Collada colours)
+constexpr std::array<float, 4> kScreen{0.85f, 0.72f, 0.35f, 1.0f};    // the face screen, lit
+constexpr std::array<float, 4> kEyes{0.08f, 0.08f, 0.1f, 1.0f};
+
+Visual mesh_visual(const char* file, std::array<float, 4> rgba, const char* link,
+                   const Eigen::Isometry3d& pose = Eigen::Isometry3d::Identity()) {
+  Visual v;
+  v.shape = Visual::Shape::mesh;
+  v.mesh = file;
+  v.pose = pose;
+  v.rgba = rgba;
+  v.link = link;
+  return v;
+}
+
+Visual box_visual(const Eigen::Vector3d& sides, const Eigen::Isometry3d& pose, std::array<float, 4> rgba,
+                  const char* link) {
+  Visual v;
+  v.shape = Visual::Shape::box;
+  v.size = sides;
+  v.pose = pose;
+  v.rgba = rgba;
+  v.link = link;
+  return v;
+}
+
+std::vector<Visual> link_visuals(int i) {
+  switch (i) {
+    case 0: return {mesh_visual("S0.stl", kDarkRed, "upper_shoulder")};
+    case 1: return {mesh_visual("S1.stl", kDarkRed, "lower_shoulder")};
+    case 2: return {mesh_visual("E0.stl", kDarkRed, "upper_elbow")};
+    case 3: return {mesh_visual("E1.stl", kDarkRed, "lower_elbow")};
+    case 4: return {mesh_visual("W0.stl", kDarkRed, "upper_forearm")};
+    case 5: return {mesh_visual("W1.stl", kDarkRed, "lower_forearm")};
+    default: {
+      // The wrist, and the gripper base on the hand (0.11355 m along w2's axis).
+      const Eigen::Isometry3d gripper_base = xyz_rpy(Eigen::Vector3d(0, 0, 0.11355 - 0.02), Eigen::Vector3d::Zero());
+      return {mesh_visual("W2.stl", kBlack, "wrist"),
+              box_visual(Eigen::Vector3d(0.025, 0.075, 0.035), gripper_base, kDarkRed, "gripper_base")};
+    }
+  }
+}
+
+std::vector<Visual> body_visuals() {
+  const Eigen::Isometry3d head = xyz_rpy(Eigen::Vector3d(0.06, 0, 0.686), Eigen::Vector3d::Zero());  // head_pan at 0
+  const Eigen::Isometry3d screen = head * xyz_rpy(Eigen::Vector3d(0.1227, 0, 0), Eigen::Vector3d(1.75057, 0, kHalfPi));
+  const Eigen::Isometry3d display = screen * xyz_rpy(Eigen::Vector3d(0, -0.016, 0), Eigen::Vector3d::Zero()) *
+                                    xyz_rpy(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.2617993877991494, 0, 0));
+  std::vector<Visual> v = {
+      mesh_visual("base_link.stl", kTorsoGray, "torso"),
+      mesh_visual("PEDESTAL.stl", kDarkGray, "pedestal"),
+      mesh_visual("H0.stl", kDarkGray, "head", head * xyz_rpy(Eigen::Vector3d(0, 0, 0.00953), Eigen::Vector3d::Zero())),
+      mesh_visual("H1.stl", kDarkRed, "screen",
+                  screen * xyz_rpy(Eigen::Vector3d(0, -0.00953, -0.0347), Eigen::Vector3d(0, -kHalfPi, 0))),
+      // The display (a flat panel 0.218 x 0.16 m) lit, with two eyes on it.
+      box_visual(Eigen::Vector3d(0.218, 0.16, 0.002), display, kScreen, "display"),
+      box_visual(Eigen::Vector3d(0.03, 0.045, 0.002),
+                 display * xyz_rpy(Eigen::Vector3d(-0.045, 0.01, 0.0015), Eigen::Vector3d::Zero()), kEyes, "display"),
+      box_visual(Eigen::Vector3d(0.03, 0.045, 0.002),
+                 display * xyz_rpy(Eigen::Vector3d(0.045, 0.01, 0.0015), Eigen::Vector3d::Zero()), kEyes, "display"),
+  };
+  Visual sonar;
+  sonar.shape = Visual::Shape::cylinder;
+  sonar.size = Eigen::Vector3d(0.085, 0.01, 0);
+  sonar.pose = xyz_rpy(Eigen::Vector3d(0.0947 - 0.0347, 0, 0.817 + 0.00953), Eigen::Vector3d::Zero());
+  sonar.rgba = kDarkGray;
+  sonar.link = "sonar_ring";
+  v.push_back(sonar);
+  return v;
+}
+
+std::string find_mesh_dir() {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> candidates;
+  if (const char* env = std::getenv("ROBODANCE_DATA_DIR"); env && *env) candidates.push_back(fs::path(env) / "baxter_meshes");
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share" / "robodance" / "baxter_meshes");
+#ifdef ROBODANCE_INSTALL_DATA_DIR
+  candidates.push_back(fs::path(ROBODANCE_INSTALL_DATA_DIR) / "baxter_meshes");
+#endif
+#ifdef ROBODANCE_SOURCE_DATA_DIR
+  candidates.push_back(fs::path(ROBODANCE_SOURCE_DATA_DIR) / "baxter_meshes");
+#endif
+  for (const fs::path& p : candidates)
+    if (fs::is_regular_file(p / "base_link.stl", ec)) return p.lexically_normal().string();
+  return {};
+}
+
 ArmChain make_arm(const char* side, double mount_y, double mount_yaw) {
   ArmChain arm;
   arm.mount = xyz_rpy(Eigen::Vector3d(0.024645, mount_y, 0.118588), Eigen::Vector3d(0, 0, mount_yaw));
@@ -76,6 +174,7 @@ ArmChain make_arm(const char* side, double mount_y, double mount_yaw) {
     j.limits = JointLimits{r.lower, r.upper, r.velocity, r.acceleration, r.effort};
     j.link_geometry = link_capsules(i);
     j.link_mass = r.mass;
+    j.link_visuals = link_visuals(i);
     arm.joints.push_back(std::move(j));
   }
   arm.tool = Eigen::Isometry3d::Identity();
@@ -84,6 +183,11 @@ ArmChain make_arm(const char* side, double mount_y, double mount_yaw) {
 }
 
 }  // namespace
+
+std::string baxter_mesh_dir() {
+  static const std::string dir = find_mesh_dir();
+  return dir;
+}
 
 Model baxter() {
   Model m;
@@ -111,6 +215,8 @@ Model baxter() {
   // (sampled over the joint ranges), so no check against the body would ever tell.
   for (int link : {0, 1})
     for (int body = 0; body < int(m.body.size()); ++body) m.body_exemptions.push_back({link, body});
+  m.body_visuals = body_visuals();
+  m.visual_dir = baxter_mesh_dir();
   return m;
 }
 

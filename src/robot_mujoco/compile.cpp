@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -200,6 +201,50 @@ void apply_runtime_settings(mjModel* m, const Model& model, const MjcfConfig& cf
   }
 }
 
+// The lowest point of geom g as posed in d [m].
+double lowest_z(const mjModel* m, const mjData* d, int g) {
+  const double* R = d->geom_xmat + 9 * g;  // row-major: world = R * local
+  const double z0 = d->geom_xpos[3 * g + 2];
+  const double* s = m->geom_size + 3 * g;
+  switch (m->geom_type[g]) {
+    case mjGEOM_MESH: {
+      const int id = m->geom_dataid[g];
+      double lo = 1e9;
+      for (int v = m->mesh_vertadr[id]; v < m->mesh_vertadr[id] + m->mesh_vertnum[id]; ++v) {
+        const float* p = m->mesh_vert + 3 * v;
+        lo = std::min(lo, z0 + R[6] * p[0] + R[7] * p[1] + R[8] * p[2]);
+      }
+      return lo;
+    }
+    case mjGEOM_BOX: return z0 - (std::abs(R[6]) * s[0] + std::abs(R[7]) * s[1] + std::abs(R[8]) * s[2]);
+    case mjGEOM_CAPSULE: return z0 - std::abs(R[8]) * s[1] - s[0];
+    case mjGEOM_CYLINDER:
+      return z0 - std::abs(R[8]) * s[1] - s[0] * std::sqrt(std::max(0.0, 1.0 - R[8] * R[8]));
+    case mjGEOM_SPHERE: return z0 - s[0];
+    default: return z0 - m->geom_rbound[g];
+  }
+}
+
+// The floor (make_mjcf's) under the lowest drawn point of the fixed body at
+// the zero pose: a pedestal's foot stands on it.
+void place_floor(mjModel* m, const Model& model) {
+  const int floor = mj_name2id(m, mjOBJ_GEOM, "floor");
+  if (floor < 0) return;
+  MjDataPtr d(mj_makeData(m));
+  mj_kinematics(m, d.get());
+  const std::vector<int> group = body_groups(m, model);
+  double lo = 1e9;
+  for (int g = 0; g < m->ngeom; ++g) {
+    if (g == floor || group[m->geom_bodyid[g]] != kGroupBody) continue;
+    if (m->geom_group[g] != kCapsuleGroup && m->geom_group[g] != kVisualGroup) continue;
+    lo = std::min(lo, lowest_z(m, d.get(), g));
+  }
+  if (lo < 1e8) {
+    m->geom_pos[3 * floor + 2] = lo;
+    m->geom_sameframe[floor] = 0;  // else mj_kinematics puts it at its body's frame, ignoring geom_pos
+  }
+}
+
 }  // namespace
 
 MjModelPtr compile_mjcf(const std::string& mjcf, const std::string& what) {
@@ -209,7 +254,9 @@ MjModelPtr compile_mjcf(const std::string& mjcf, const std::string& what) {
 }
 
 MjModelPtr compile_model(const Model& model, const MjcfConfig& cfg) {
-  return compile_mjcf(make_mjcf(model, cfg), model.name.empty() ? "robot model" : model.name + " model");
+  MjModelPtr m = compile_mjcf(make_mjcf(model, cfg), model.name.empty() ? "robot model" : model.name + " model");
+  place_floor(m.get(), model);
+  return m;
 }
 
 MjModelPtr compile_urdf(const std::string& urdf_path, const Model& model, const MjcfConfig& cfg) {

@@ -5,10 +5,15 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <map>
+#include <mutex>
 #include <numbers>
+#include <set>
 #include <sstream>
 
 #include "robodance/robot_mujoco/mujoco_model.hpp"
+#include "robodance/util/warning.hpp"
 
 namespace robodance::robot {
 namespace {
@@ -82,14 +87,135 @@ Inertial link_inertial(const std::vector<Capsule>& caps, double mass) {
 }
 
 void capsule_geom(std::ostringstream& x, const Capsule& c, const char* rgba, int contype, int conaffinity,
-                  const std::string& indent) {
+                  const std::string& indent, int group) {
   if ((c.b - c.a).norm() < 1e-9)
     x << indent << "<geom type=\"sphere\" pos=\"" << vec(c.a) << "\" size=\"" << num(c.radius) << "\"";
   else
     x << indent << "<geom type=\"capsule\" fromto=\"" << vec(c.a) << " " << vec(c.b) << "\" size=\""
       << num(c.radius) << "\"";
-  x << " rgba=\"" << rgba << "\" contype=\"" << contype << "\" conaffinity=\"" << conaffinity << "\"/>\n";
+  x << " rgba=\"" << rgba << "\" contype=\"" << contype << "\" conaffinity=\"" << conaffinity << "\" group=\""
+    << group << "\"/>\n";
 }
+
+std::string xml_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+// Each warning once per process: a model is compiled for every backend made.
+void warn_once(const std::string& message) {
+  static std::mutex mutex;
+  static std::set<std::string> said;
+  {
+    const std::lock_guard lock(mutex);
+    if (!said.insert(message).second) return;
+  }
+  util::warn(message);
+}
+
+// The visuals of a model as MJCF: one <mesh> asset per file (both arms share
+// theirs) and the geoms, drawn only (contype = conaffinity = 0, group 1).
+class Visuals {
+ public:
+  Visuals(const Model& model, bool enabled) : model_(model), enabled_(enabled) {
+    if (!enabled_) return;
+    namespace fs = std::filesystem;
+    std::map<std::string, std::string> missing;  // file -> link
+    auto visit = [&](const Visual& v) {
+      if (v.shape != Visual::Shape::mesh) return;
+      const fs::path p = fs::path(v.mesh).is_absolute() || model.visual_dir.empty()
+                             ? fs::path(v.mesh) : fs::path(model.visual_dir) / v.mesh;
+      std::error_code ec;
+      if (!fs::path(v.mesh).is_absolute() && model.visual_dir.empty()) {
+        missing.emplace(p.string(), v.link);
+      } else if (!fs::is_regular_file(p, ec)) {
+        missing.emplace(p.string(), v.link);
+      } else {
+        const std::string key = p.string() + "|" + vec(v.size);
+        if (!assets_.count(key)) assets_[key] = {"mesh" + std::to_string(assets_.size()), p.string(), vec(v.size)};
+      }
+    };
+    for (const ArmChain& arm : model.arms)
+      for (const Joint& j : arm.joints)
+        for (const Visual& v : j.link_visuals) visit(v);
+    for (const Visual& v : model.body_visuals) visit(v);
+    const std::string who = model.name.empty() ? "robot" : model.name;
+    if (model.visual_dir.empty() && !missing.empty()) {
+      warn_once(who + ": its meshes were not found (" + std::to_string(missing.size()) +
+                " files; set ROBODANCE_DATA_DIR to the folder holding baxter_meshes/): drawn as capsules");
+    } else if (!missing.empty() && !fs::is_directory(model.visual_dir)) {
+      warn_once(who + ": mesh folder " + model.visual_dir + " not found: drawn as capsules");
+    } else {
+      for (const auto& [file, link] : missing)
+        warn_once(who + ": mesh " + file + " not found: link '" + link + "' drawn as capsules");
+    }
+  }
+
+  std::string assets() const {
+    std::string out;
+    for (const auto& [key, a] : assets_)
+      out += "    <mesh name=\"" + a.name + "\" file=\"" + xml_escape(a.file) + "\" scale=\"" + a.scale + "\"/>\n";
+    return out;
+  }
+
+  /// All of `visuals` drawn: the capsules they stand for may hide.
+  bool complete(const std::vector<Visual>& visuals) const {
+    if (!enabled_ || visuals.empty()) return false;
+    for (const Visual& v : visuals)
+      if (v.shape == Visual::Shape::mesh && !asset(v)) return false;
+    return true;
+  }
+
+  void geoms(std::ostringstream& x, const std::vector<Visual>& visuals, const std::string& indent) const {
+    if (!enabled_) return;
+    for (const Visual& v : visuals) {
+      const std::string where = "pos=\"" + vec(v.pose.translation()) + "\" quat=\"" + quat(v.pose.linear()) + "\"";
+      char rgba[64];
+      std::snprintf(rgba, sizeof rgba, "%.4g %.4g %.4g %.4g", v.rgba[0], v.rgba[1], v.rgba[2], v.rgba[3]);
+      std::string shape;
+      switch (v.shape) {
+        case Visual::Shape::mesh: {
+          const Asset* a = asset(v);
+          if (!a) continue;  // not found (said so): the link's capsules show instead
+          shape = "type=\"mesh\" mesh=\"" + a->name + "\"";
+          break;
+        }
+        case Visual::Shape::box: shape = "type=\"box\" size=\"" + vec(0.5 * v.size.cwiseAbs()) + "\""; break;
+        case Visual::Shape::cylinder:
+          shape = "type=\"cylinder\" size=\"" + num(v.size.x()) + " " + num(0.5 * v.size.y()) + "\"";
+          break;
+        case Visual::Shape::sphere: shape = "type=\"sphere\" size=\"" + num(v.size.x()) + "\""; break;
+      }
+      x << indent << "<geom " << shape;
+      x << " " << where << " rgba=\"" << rgba << "\" contype=\"0\" conaffinity=\"0\" group=\"" << kVisualGroup
+        << "\"/>\n";
+    }
+  }
+
+ private:
+  struct Asset {
+    std::string name, file, scale;
+  };
+  const Asset* asset(const Visual& v) const {
+    namespace fs = std::filesystem;
+    const fs::path p = fs::path(v.mesh).is_absolute() || model_.visual_dir.empty()
+                           ? fs::path(v.mesh) : fs::path(model_.visual_dir) / v.mesh;
+    const auto it = assets_.find(p.string() + "|" + vec(v.size));
+    return it == assets_.end() ? nullptr : &it->second;
+  }
+  const Model& model_;
+  bool enabled_;
+  std::map<std::string, Asset> assets_;
+};
 
 // Baxter's livery: red housings on the long links, black joints between.
 const char* link_rgba(int i) {
@@ -100,7 +226,7 @@ const char* link_rgba(int i) {
 
 }  // namespace
 
-std::string scenery_assets() {
+std::string scenery_assets(const std::string& meshes) {
   std::ostringstream x;
   x << "  <visual>\n"
     << "    <headlight ambient=\"0.35 0.35 0.35\" diffuse=\"0.45 0.45 0.45\" specular=\"0.1 0.1 0.1\"/>\n"
@@ -113,6 +239,7 @@ std::string scenery_assets() {
     << "    <material name=\"floor\" texture=\"grid\" texrepeat=\"8 8\" reflectance=\"0\"/>\n"
     << "    <texture name=\"sky\" type=\"skybox\" builtin=\"gradient\" rgb1=\"0.32 0.36 0.42\" rgb2=\"0.08 0.09 0.11\""
        " width=\"256\" height=\"256\"/>\n"
+    << meshes
     << "  </asset>\n";
   return x.str();
 }
@@ -125,17 +252,18 @@ std::string scenery_bodies(double floor_z, bool floor) {
        " diffuse=\"0.25 0.25 0.28\"/>\n";
   if (floor)
     x << "    <geom name=\"floor\" type=\"plane\" pos=\"0 0 " << num(floor_z) << "\" size=\"4 4 0.1\" material=\"floor\""
-      << " contype=\"0\" conaffinity=\"0\"/>\n";
+      << " contype=\"0\" conaffinity=\"0\" group=\"" << kSceneryGroup << "\"/>\n";
   return x.str();
 }
 
 std::string make_mjcf(const Model& model, const MjcfConfig& cfg) {
+  const Visuals visuals(model, cfg.visuals);
   std::ostringstream x;
   x << "<mujoco model=\"" << safe_name(model.name.empty() ? "robot" : model.name) << "\">\n"
     << "  <compiler angle=\"radian\" inertiafromgeom=\"false\"/>\n"
     << "  <option timestep=\"" << num(cfg.timestep_s) << "\" integrator=\"implicit\" gravity=\"0 0 -9.81\"/>\n"
     << "  <size njmax=\"500\" nconmax=\"200\"/>\n"
-    << scenery_assets()
+    << scenery_assets(visuals.assets())
     << "  <default>\n"
     << "    <joint type=\"hinge\" limited=\"true\" armature=\"" << num(cfg.armature) << "\" damping=\""
     << num(cfg.damping) << "\"/>\n"
@@ -146,10 +274,16 @@ std::string make_mjcf(const Model& model, const MjcfConfig& cfg) {
   for (const Capsule& c : model.body) floor_z = std::min({floor_z, c.a.z() - c.radius, c.b.z() - c.radius});
   x << scenery_bodies(floor_z, cfg.floor);
 
+  const int body_caps_group = visuals.complete(model.body_visuals) ? kHiddenGroup : kCapsuleGroup;
   for (std::size_t k = 0; k < model.body.size(); ++k) {
     const std::string name = k < model.body_names.size() ? model.body_names[k] : "body";
     x << "    <body name=\"body" << k << "_" << safe_name(name) << "\">\n";
-    capsule_geom(x, model.body[k], "0.2 0.2 0.22 1", kBodyBit, kLeftBit | kRightBit, "      ");
+    capsule_geom(x, model.body[k], "0.2 0.2 0.22 1", kBodyBit, kLeftBit | kRightBit, "      ", body_caps_group);
+    x << "    </body>\n";
+  }
+  if (!model.body_visuals.empty() && cfg.visuals) {
+    x << "    <body name=\"body_visual\">\n";
+    visuals.geoms(x, model.body_visuals, "      ");
     x << "    </body>\n";
   }
 
@@ -172,7 +306,10 @@ std::string make_mjcf(const Model& model, const MjcfConfig& cfg) {
         << " " << num(I(1, 2)) << "\"/>\n";
       x << in << "<joint name=\"" << safe_name(j.name) << "\" axis=\"" << vec(j.axis.normalized()) << "\" range=\""
         << num(j.limits.lower) << " " << num(j.limits.upper) << "\"/>\n";
-      for (const Capsule& c : j.link_geometry) capsule_geom(x, c, link_rgba(int(i)), self, other | kBodyBit, in);
+      const int group = visuals.complete(j.link_visuals) ? kHiddenGroup : kCapsuleGroup;
+      for (const Capsule& c : j.link_geometry)
+        capsule_geom(x, c, link_rgba(int(i)), self, other | kBodyBit, in, group);
+      visuals.geoms(x, j.link_visuals, in);
       if (i + 1 == arm.joints.size())
         x << in << "<site name=\"" << to_string(Arm(a)) << "_gripper\" pos=\"" << vec(arm.tool.translation())
           << "\" size=\"0.012\" rgba=\"0.9 0.9 0.9 1\"/>\n";

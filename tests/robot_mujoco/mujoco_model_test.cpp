@@ -4,11 +4,14 @@
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
+#include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <sstream>
 
 #include "robodance/error.hpp"
 #include "robodance/robot/kinematics.hpp"
+#include "robodance/util/warning.hpp"
 #include "support/test_support.hpp"
 
 namespace robodance::robot {
@@ -71,6 +74,127 @@ TEST(MujocoModelTest, ExcludesTheExemptPairsOnly) {
   EXPECT_TRUE(collides(l, r));
   EXPECT_TRUE(collides(l, torso));
   EXPECT_FALSE(collides(l, mj_name2id(m.get(), mjOBJ_BODY, "left_s0")));
+}
+
+/// The warnings given while alive (util::warn), instead of stderr.
+class CaptureWarnings {
+ public:
+  CaptureWarnings() : before_(util::set_warning_sink([this](std::string_view m) { got.emplace_back(m); })) {}
+  ~CaptureWarnings() { util::set_warning_sink(before_); }
+  CaptureWarnings(const CaptureWarnings&) = delete;
+  CaptureWarnings& operator=(const CaptureWarnings&) = delete;
+  std::vector<std::string> got;
+
+ private:
+  util::WarningSink before_;
+};
+
+int count_geoms(const mjModel* m, int type, int group) {
+  int n = 0;
+  for (int g = 0; g < m->ngeom; ++g) n += m->geom_type[g] == type && m->geom_group[g] == group;
+  return n;
+}
+
+TEST(MujocoModelTest, BaxterIsDrawnFromItsMeshesAndCollidesWithItsCapsules) {
+  const Model model = baxter();
+  ASSERT_FALSE(model.visual_dir.empty()) << "data/baxter_meshes not found";
+  CaptureWarnings warnings;
+  const MjModelPtr m = compile_model(model);
+  EXPECT_TRUE(warnings.got.empty()) << warnings.got.front();
+  EXPECT_EQ(m->nmesh, 11);  // torso, pedestal, head, screen and 7 arm links (shared by both arms)
+  EXPECT_EQ(count_geoms(m.get(), mjGEOM_MESH, kVisualGroup), 4 + 2 * 7);
+  int capsules = 0;
+  for (int g = 0; g < m->ngeom; ++g) {
+    const bool collides = m->geom_contype[g] || m->geom_conaffinity[g];
+    if (m->geom_group[g] == kVisualGroup) EXPECT_FALSE(collides) << "visual geom " << g << " collides";
+    if (m->geom_type[g] == mjGEOM_CAPSULE || m->geom_type[g] == mjGEOM_SPHERE) {
+      if (!collides) continue;  // a visual sphere
+      ++capsules;
+      EXPECT_EQ(m->geom_group[g], kHiddenGroup) << "capsule " << g << " is drawn over the meshes";
+    }
+  }
+  std::size_t expected = model.body.size();
+  for (const ArmChain& arm : model.arms)
+    for (const Joint& j : arm.joints) expected += j.link_geometry.size();
+  EXPECT_EQ(capsules, int(expected));
+  // The floor under the pedestal's foot: the lowest point of the pedestal mesh.
+  const int floor = mj_name2id(m.get(), mjOBJ_GEOM, "floor");
+  ASSERT_GE(floor, 0);
+  MjDataPtr d(mj_makeData(m.get()));
+  mj_kinematics(m.get(), d.get());
+  EXPECT_NEAR(d->geom_xpos[3 * floor + 2], -0.92, 0.03);
+}
+
+TEST(MujocoModelTest, CapsulesOnlyWhenAsked) {
+  MjcfConfig cfg;
+  cfg.visuals = false;
+  const MjModelPtr m = compile_model(baxter(), cfg);
+  EXPECT_EQ(m->nmesh, 0);
+  for (int g = 0; g < m->ngeom; ++g) EXPECT_NE(m->geom_group[g], kHiddenGroup);
+}
+
+TEST(MujocoModelTest, MissingMeshFolderFallsBackToCapsulesWithOneWarning) {
+  Model model = baxter();
+  model.visual_dir = (std::filesystem::temp_directory_path() / "robodance-no-such-mesh-folder").string();
+  CaptureWarnings warnings;
+  const MjModelPtr m = compile_model(model);
+  ASSERT_EQ(warnings.got.size(), 1u);
+  EXPECT_NE(warnings.got[0].find("robodance-no-such-mesh-folder"), std::string::npos) << warnings.got[0];
+  EXPECT_NE(warnings.got[0].find("capsules"), std::string::npos) << warnings.got[0];
+  EXPECT_EQ(warnings.got[0].find('\n'), std::string::npos);
+  EXPECT_EQ(m->nmesh, 0);
+  EXPECT_EQ(count_geoms(m.get(), mjGEOM_CAPSULE, kHiddenGroup), 0);
+  EXPECT_GT(count_geoms(m.get(), mjGEOM_CAPSULE, kCapsuleGroup), 20);
+  // A second model says nothing more (one warning per process, not per backend).
+  const MjModelPtr again = compile_model(model);
+  EXPECT_EQ(warnings.got.size(), 1u);
+}
+
+std::filesystem::path toy_urdf() {
+  return std::filesystem::path(ROBODANCE_SOURCE_DIR) / "tests/fixtures/toy_robot/urdf/toy.urdf";
+}
+const UrdfArms kToyArms{"base", "left_hand", "right_hand"};
+
+TEST(MujocoModelTest, UrdfRobotIsDrawnFromItsOwnVisuals) {
+  CaptureWarnings warnings;
+  const Model model = load_urdf(toy_urdf().string(), kToyArms);
+  EXPECT_TRUE(warnings.got.empty()) << warnings.got.front();
+  ASSERT_EQ(model.nq(), 6);
+  EXPECT_EQ(model.body_visuals.size(), 4u);  // pedestal, torso, head and its screen
+  const MjModelPtr m = compile_model(model);
+  EXPECT_EQ(m->nmesh, 2);  // the pedestal, the upper arm (both arms)
+  EXPECT_EQ(count_geoms(m.get(), mjGEOM_MESH, kVisualGroup), 3);
+  EXPECT_EQ(count_geoms(m.get(), mjGEOM_CAPSULE, kCapsuleGroup), 0);  // every link has its looks
+  // Upright, on the floor: the pedestal's foot (base frame z = 0) on it.
+  MjDataPtr d(mj_makeData(m.get()));
+  mj_kinematics(m.get(), d.get());
+  EXPECT_NEAR(d->geom_xpos[3 * mj_name2id(m.get(), mjOBJ_GEOM, "floor") + 2], 0.0, 1e-3);
+}
+
+TEST(MujocoModelTest, ColladaMeshWithoutTwinIsAWarningAndThatLinksCapsules) {
+  test::TempDir dir;
+  std::filesystem::copy(toy_urdf().parent_path().parent_path(), dir.path(), std::filesystem::copy_options::recursive);
+  const std::string urdf = dir.file("urdf/toy.urdf");
+  std::string text;
+  {
+    std::ifstream in(urdf);
+    std::stringstream s;
+    s << in.rdbuf();
+    text = s.str();
+  }
+  const std::string from = "../meshes/upper_arm.stl", to = "../meshes/upper_arm.dae";
+  for (auto at = text.find(from); at != std::string::npos; at = text.find(from, at)) text.replace(at, from.size(), to);
+  std::ofstream(urdf) << text;
+  std::ofstream(dir.file("meshes/upper_arm.dae")) << "<COLLADA/>\n";
+  std::filesystem::remove(dir.file("meshes/upper_arm.stl"));
+  CaptureWarnings warnings;
+  const Model model = load_urdf(urdf, kToyArms);
+  ASSERT_EQ(warnings.got.size(), 2u);  // one per arm
+  EXPECT_NE(warnings.got[0].find("upper_arm.dae"), std::string::npos) << warnings.got[0];
+  EXPECT_NE(warnings.got[0].find("capsules"), std::string::npos) << warnings.got[0];
+  const MjModelPtr m = compile_model(model);
+  EXPECT_EQ(m->nmesh, 1);  // the pedestal only
+  EXPECT_EQ(count_geoms(m.get(), mjGEOM_CAPSULE, kCapsuleGroup), 2);  // the upper arms, drawn as capsules
 }
 
 TEST(MujocoModelTest, BadMjcfIsAnErrorNamingTheModel) {

@@ -35,6 +35,20 @@ struct Capsule {
   double radius = 0.0;
 };
 
+/// What a link looks like: drawn only, never collided with (the capsules are
+/// the collision model). A mesh file (STL or OBJ: what MuJoCo 2.2 reads) or a
+/// primitive, placed in the frame of the link it belongs to.
+struct Visual {
+  enum class Shape { mesh, box, cylinder, sphere };
+  Shape shape = Shape::mesh;
+  std::string mesh;     ///< mesh file: absolute, or relative to Model::visual_dir
+  /// mesh: scale per axis; box: side lengths [m]; cylinder: (radius, length, -) [m]; sphere: (radius, -, -) [m]
+  Eigen::Vector3d size = Eigen::Vector3d::Ones();
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< link frame -> the shape's frame
+  std::array<float, 4> rgba{0.5f, 0.5f, 0.5f, 1.0f};
+  std::string link;     ///< the (URDF) link it came from, for messages
+};
+
 /// A revolute joint and the link that follows it.
 struct Joint {
   std::string name;                                        ///< on the wire, e.g. "left_s0"
@@ -43,6 +57,7 @@ struct Joint {
   JointLimits limits;
   std::vector<Capsule> link_geometry;                       ///< collision shapes of the child link
   double link_mass = 0.0;                                   ///< [kg]
+  std::vector<Visual> link_visuals;                         ///< how the child link looks (empty: its capsules)
 };
 
 /// One arm: a serial chain from the robot's base frame.
@@ -65,6 +80,8 @@ struct Model {
   std::vector<Capsule> body;             ///< torso, head, pedestal: fixed, in the base frame
   std::vector<std::string> body_names;   ///< one per body capsule, for messages ("torso", "head")
   std::vector<BodyExemption> body_exemptions;
+  std::vector<Visual> body_visuals;      ///< how the fixed body looks, in the base frame (empty: its capsules)
+  std::string visual_dir;                ///< folder of the visuals' relative mesh names ("": none found)
 
   int nq() const { return int(arms[0].joints.size() + arms[1].joints.size()); }
   /// Index of the first joint of `arm` in a JointVector, and how many it has.
@@ -104,7 +121,18 @@ struct Model {
 /// head's neck and screen, the pedestal column and its feet (two). The s0 and s1
 /// links are exempt against the whole body: they sit on the shoulder mount, and
 /// turning only about s0 they never come within 6 cm of anything else on it.
+///
+/// Looks: the visual meshes of baxter_description (simplified, shipped in
+/// data/baxter_meshes/, see its README) per link as in the URDF, the head's
+/// screen a flat coloured panel; visual_dir is baxter_mesh_dir(). Without the
+/// folder the renderer draws the capsules (and warns once).
 Model baxter();
+
+/// The folder of Baxter's meshes, the first of: $ROBODANCE_DATA_DIR/baxter_meshes,
+/// EXE_DIR/../share/robodance/baxter_meshes (an install), the install
+/// prefix's share/robodance/baxter_meshes, the source tree's data/baxter_meshes
+/// (a build tree). "" when none holds them. Looked up once per process.
+std::string baxter_mesh_dir();
 
 /// Two arms of any robot from a URDF (urdfdom): the chains from `base_link`
 /// to `left_tip` and `right_tip`. Revolute and continuous joints become the
@@ -114,8 +142,15 @@ Model baxter();
 /// cannot say, is `acceleration_rad_s2`, and a velocity limit of 0 (absent)
 /// becomes `default_velocity_rad_s`. Each link gets one capsule from its joint
 /// origin to the next joint's origin (the tool point for the last link) of
-/// radius `capsule_radius_m`: the URDF's meshes are not read. The model has no
-/// body (torso) geometry: only arm-vs-arm contacts are checked for it.
+/// radius `capsule_radius_m`. The model has no body (torso) collision
+/// geometry: only arm-vs-arm contacts are checked for it.
+/// Visuals: every <visual> of the URDF (mesh, box, cylinder, sphere) with its
+/// colour, on the arm link it moves with (links past fixed joints folded in,
+/// the other joints at 0) or, for every other link (torso, head, pedestal), in
+/// the base frame. Mesh paths (package://, file://, relative) are made
+/// absolute; a Collada (.dae) mesh is replaced by an STL or OBJ twin beside it,
+/// and one without a twin, or a missing file, is dropped with a one-line
+/// warning (util::warn) naming the file: that link is drawn as capsules.
 /// Throws Error("PATH: ...").
 struct UrdfArms {
   std::string base_link;

@@ -27,16 +27,29 @@ struct MjcfConfig {
   double damping = 0.7;           ///< [N m s/rad] joint damping, as in the URDF
   double min_link_mass_kg = 0.05; ///< links without a mass get this, so every joint has inertia
   bool floor = true;              ///< a visual floor under the pedestal (never collides)
+  /// Draw the Model's visuals (meshes, boxes: Joint::link_visuals, Model::body_visuals);
+  /// false: the capsules only, as when the meshes are missing.
+  bool visuals = true;
 };
 
+/// Geom groups (MuJoCo's renderer shows 0-2 by default, hides 3-5).
+inline constexpr int kCapsuleGroup = 0;  ///< capsules of a link without (complete) visuals: shown
+inline constexpr int kVisualGroup = 1;   ///< visual meshes and shapes: drawn, never collide
+inline constexpr int kSceneryGroup = 2;  ///< the floor
+inline constexpr int kHiddenGroup = 3;   ///< capsules a link's visuals stand for: collide, not drawn
+
 /// MJCF text for `model` (the inertia of each link from its capsules, with
-/// link_mass spread over them by volume).
+/// link_mass spread over them by volume). The capsules collide; the visuals
+/// (cfg.visuals) are drawn in their stead: a mesh file that is missing is
+/// left out with a one-line warning (util::warn, once per process) and its
+/// link's capsules are drawn. The floor sits under the body's capsules;
+/// compile_model() moves it under everything drawn of the fixed body.
 std::string make_mjcf(const Model& model, const MjcfConfig& cfg = {});
 
 /// The scenery make_mjcf adds (also to a URDF's model): the <visual> and
 /// <asset> sections (lighting quality, floor and sky textures), and the
 /// worldbody's lights and, with `floor`, a visual floor at height floor_z [m].
-std::string scenery_assets();
+std::string scenery_assets(const std::string& mesh_assets = "");
 std::string scenery_bodies(double floor_z, bool floor);
 
 /// Owning handles (MuJoCo's fixture.h style).
@@ -48,7 +61,8 @@ using MjDataPtr = std::unique_ptr<mjData_, MjDataDeleter>;
 /// Compiles MJCF text (through a temp file). Throws Error("`what`: <MuJoCo's message>").
 MjModelPtr compile_mjcf(const std::string& mjcf, const std::string& what);
 
-/// Compiles `model` (make_mjcf + compile_mjcf).
+/// Compiles `model` (make_mjcf + compile_mjcf) and puts the floor under the
+/// lowest point drawn of the fixed body (the pedestal's foot) at the zero pose.
 MjModelPtr compile_model(const Model& model, const MjcfConfig& cfg = {});
 
 /// Compiles a URDF with MuJoCo's reader. Collada meshes are replaced by their

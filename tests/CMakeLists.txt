@@ -33,6 +33,9 @@ foreach(src ${ROBODANCE_TESTS})
   if(layer STREQUAL "audio")  # fixtures in every format are written with libsndfile itself
     target_link_libraries(${target} PRIVATE PkgConfig::SNDFILE)
   endif()
+  if(layer STREQUAL "render")  # the renderer's own parts (Offscreen, the framing camera) are tested too
+    target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src/render)
+  endif()
   if(layer STREQUAL "robot")  # the reference-URDF check parses the URDF independently
     target_link_libraries(${target} PRIVATE urdfdom::urdfdom_model)
   endif()

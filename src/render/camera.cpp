@@ -2,34 +2,69 @@
 #include <cmath>
 #include <numbers>
 
+#include "image.hpp"
 #include "offscreen.hpp"
-#include "robodance/robot/kinematics.hpp"
 
 namespace robodance::render {
 
-CameraPose framing_camera(const robot::Model& model, const std::vector<robot::JointVector>& configurations,
-                          double aspect) {
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = Eigen::Vector3d::Constant(-1e9);
-  auto grow = [&](const Eigen::Vector3d& p, double r) {
-    lo = lo.cwiseMin(p - Eigen::Vector3d::Constant(r));
-    hi = hi.cwiseMax(p + Eigen::Vector3d::Constant(r));
-  };
-  for (const robot::Capsule& c : model.body) {
-    grow(c.a, c.radius);
-    grow(c.b, c.radius);
-  }
-  std::vector<Eigen::Isometry3d> links;
-  for (const robot::JointVector& q : configurations) {
-    if (q.size() != model.nq()) continue;
-    for (int a = 0; a < robot::kArms; ++a) {
-      robot::arm_link_placements(model, q, robot::Arm(a), links);
-      const robot::ArmChain& arm = model.arms[std::size_t(a)];
-      for (std::size_t i = 0; i < arm.joints.size(); ++i)
-        for (const robot::Capsule& c : arm.joints[i].link_geometry) {
-          grow(links[i] * c.a, c.radius);
-          grow(links[i] * c.b, c.radius);
-        }
+namespace {
+
+// Grows [lo, hi] by geom g as posed in d: a mesh by its vertices, a
+// primitive by its shape (MuJoCo 2.2 keeps no geom boxes).
+void grow_by_geom(const mjModel* m, const mjData* d, int g, Eigen::Vector3d& lo, Eigen::Vector3d& hi) {
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(d->geom_xmat + 9 * g);
+  const Eigen::Vector3d x(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);
+  const double* s = m->geom_size + 3 * g;
+  Eigen::Vector3d half;
+  switch (m->geom_type[g]) {
+    case mjGEOM_MESH: {
+      const int id = m->geom_dataid[g];
+      for (int v = m->mesh_vertadr[id]; v < m->mesh_vertadr[id] + m->mesh_vertnum[id]; ++v) {
+        const float* p = m->mesh_vert + 3 * v;
+        const Eigen::Vector3d w = x + R * Eigen::Vector3d(p[0], p[1], p[2]);
+        lo = lo.cwiseMin(w);
+        hi = hi.cwiseMax(w);
+      }
+      return;
     }
+    case mjGEOM_BOX: half = R.cwiseAbs() * Eigen::Vector3d(s[0], s[1], s[2]); break;
+    case mjGEOM_CAPSULE: half = R.col(2).cwiseAbs() * s[1] + Eigen::Vector3d::Constant(s[0]); break;
+    case mjGEOM_CYLINDER: half = R.col(2).cwiseAbs() * s[1] + Eigen::Vector3d::Constant(s[0]); break;
+    case mjGEOM_SPHERE: half = Eigen::Vector3d::Constant(s[0]); break;
+    case mjGEOM_PLANE: return;  // the floor
+    default: half = Eigen::Vector3d::Constant(m->geom_rbound[g]); break;
+  }
+  lo = lo.cwiseMin(x - half);
+  hi = hi.cwiseMax(x + half);
+}
+
+}  // namespace
+
+CameraPose framing_camera(const robot::MujocoBackend& sim, const std::vector<robot::JointVector>& configurations,
+                          double aspect) {
+  const mjModel* m = sim.mj_model();
+  robot::MjDataPtr d(mj_makeData(m));
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = Eigen::Vector3d::Constant(-1e9);
+  // What the renderer draws: the robot's groups (capsules shown, visuals), not the floor.
+  auto drawn = [m](int g) {
+    return m->geom_group[g] == robot::kCapsuleGroup || m->geom_group[g] == robot::kVisualGroup;
+  };
+  std::vector<double> qpos;
+  bool fixed_done = false;
+  for (const robot::JointVector& q : configurations) {
+    if (q.size() != sim.model().nq()) continue;
+    set_arm_qpos(sim, q, qpos);
+    std::copy(qpos.begin(), qpos.end(), d->qpos);
+    mj_kinematics(m, d.get());
+    for (int g = 0; g < m->ngeom; ++g) {
+      const bool fixed = m->body_weldid[m->geom_bodyid[g]] == 0;  // welded to the world: the same every time
+      if (drawn(g) && (!fixed || !fixed_done)) grow_by_geom(m, d.get(), g, lo, hi);
+    }
+    fixed_done = true;
+  }
+  if (!(lo.x() <= hi.x())) {  // nothing drawn: the old default view
+    lo = Eigen::Vector3d(-0.5, -0.8, -0.9);
+    hi = Eigen::Vector3d(1.0, 0.8, 0.9);
   }
   CameraPose cam;
   const Eigen::Vector3d centre = 0.5 * (lo + hi), size = hi - lo;

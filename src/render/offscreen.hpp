@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "robodance/robot/model.hpp"
+#include "robodance/robot_mujoco/mujoco_backend.hpp"
 #include "robodance/robot_mujoco/mujoco_model.hpp"
 
 namespace robodance::render {
@@ -20,11 +21,13 @@ struct CameraPose {
   double elevation_deg = -12.0;
 };
 
-/// A camera that shows the whole robot in every one of `configurations` (a
-/// dance's poses or its trace): aimed at the centre of the box around the body
-/// and the arms, far enough for the box's height and width (at `aspect` =
-/// width / height) to fit MuJoCo's 45 degree view. Fixed for a whole video.
-CameraPose framing_camera(const robot::Model& model, const std::vector<robot::JointVector>& configurations,
+/// A camera that shows the whole robot of `sim` in every one of
+/// `configurations` (a dance's poses or its trace): aimed at the centre of the
+/// box around every geom drawn (the visual meshes, or the capsules where a
+/// link has none; posed with MuJoCo's kinematics), far enough for the box's
+/// height and width (at `aspect` = width / height) to fit MuJoCo's 45 degree
+/// view. Fixed for a whole video.
+CameraPose framing_camera(const robot::MujocoBackend& sim, const std::vector<robot::JointVector>& configurations,
                           double aspect);
 
 class Offscreen {
@@ -39,6 +42,10 @@ class Offscreen {
   int width() const { return width_; }
   int height() const { return height_; }
   const mjModel* model() const { return m_.get(); }
+  /// What draw_scene shows: geom groups (mjvOption::geomgroup, see the k*Group
+  /// constants of mujoco_model.hpp) and the scene's flags (mjRND_SHADOW, ...).
+  mjvOption& options() { return opt_; }
+  mjvScene& scene() { return scn_; }
 
   /// Poses the model at qpos (the mjModel's nq entries) and draws the scene.
   void draw_scene(const std::vector<double>& qpos, const CameraPose& cam);

@@ -24,7 +24,7 @@ void render_pose_sheet(const robot::MujocoBackend& sim, const robot::PoseSet& po
   render::Offscreen off(sim.mj_model(), tw, th);
   std::vector<robot::JointVector> qs;
   for (const robot::Pose& p : poses.poses) qs.push_back(p.q);
-  const render::CameraPose cam = render::framing_camera(sim.model(), qs, double(tw) / th);
+  const render::CameraPose cam = render::framing_camera(sim, qs, double(tw) / th);
   std::vector<double> qpos;
   std::vector<unsigned char> tile;
   std::vector<render::Caption> captions;

@@ -100,7 +100,7 @@ CameraPose clip_camera(const robot::MujocoBackend& sim, const dance::MotionClip&
   const std::size_t step = std::max<std::size_t>(1, clip.motion.size() / 400);
   for (std::size_t k = 0; k < clip.motion.size(); k += step) qs.push_back(clip.motion[k].q);
   if (!clip.motion.empty()) qs.push_back(clip.motion.back().q);
-  return framing_camera(sim.model(), qs, aspect);
+  return framing_camera(sim, qs, aspect);
 }
 
 void draw_frame(Offscreen& off, FrameContext& fc, Seconds t_s, std::vector<unsigned char>& rgb) {

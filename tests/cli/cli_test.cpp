@@ -346,6 +346,20 @@ TEST_F(Cli, DanceVideoOnThePhysicsBackend) {
   EXPECT_TRUE(std::filesystem::exists(poster));
 }
 
+// A user's robot: its URDF, its poses, a poster drawn from its own visuals
+// (tests/render/looks_test.cpp checks the pixels), no warning about meshes.
+TEST_F(Cli, UrdfRobotDancesToAPoster) {
+  TempDir d;
+  const std::string toy = std::string(ROBODANCE_SOURCE_DIR) + "/tests/fixtures/toy_robot";
+  const std::string poster = d.file("poster.png");
+  auto r = run_command(kCli + " dance " + q(wav_) + " --moves 100 -o " + q(d.file("d.json")) + " --urdf " +
+                       q(toy + "/urdf/toy.urdf") + " --urdf-base base --urdf-left-tip left_hand --urdf-right-tip right_hand" +
+                       " --poses " + q(toy + "/poses.txt") + " --poster " + q(poster) + " --size 320x180");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err.find("capsules"), std::string::npos) << r.err;
+  EXPECT_GT(std::filesystem::file_size(poster), 1000u);
+}
+
 // The "a session log can be turned into a video afterwards".
 TEST_F(Cli, ALiveSessionLogRendersToAVideo) {
   if (run_command("command -v ffprobe").status != 0) GTEST_SKIP() << "ffprobe is not installed";

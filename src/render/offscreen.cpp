@@ -66,7 +66,10 @@ Offscreen::Offscreen(const mjModel* m, int width, int height) : width_(width), h
     made_ = false;
     throw Error(kWhat, "no OpenGL offscreen framebuffer of " + std::to_string(width) + "x" + std::to_string(height));
   }
-  scn_.flags[mjRND_SHADOW] = 1;
+  // No shadow mapping: on llvmpipe with 4x multisampling it renders the scene
+  // a second time, doubling a frame's cost (69 -> 36 ms of CPU at 640x360,
+  // bench/render_bench.cpp), and it speckles the meshes with shadow acne.
+  scn_.flags[mjRND_SHADOW] = 0;
   scn_.flags[mjRND_SKYBOX] = 1;
 }
 

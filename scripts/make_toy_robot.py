@@ -108,7 +108,7 @@ def main():
     with open(os.path.join(out, "package.xml"), "w") as f:
         f.write('<?xml version="1.0"?>\n<package format="2"><name>toy_robot</name><version>0.0.1</version>'
                 '<description>robodance test fixture</description><maintainer email="x@y.z">robodance</maintainer>'
-                '<license>BSD-3-Clause</license></package>\n')
+                '<license>as robodance</license></package>\n')
     with open(os.path.join(out, "poses.txt"), "w") as f:
         f.write("# Poses of the toy robot (scripts/make_toy_robot.py): left pitch roll elbow, right pitch roll elbow\n"
                 "hang: 0 0 0  0 0 0\n"

@@ -175,8 +175,11 @@ class Visuals {
     return true;
   }
 
-  void geoms(std::ostringstream& x, const std::vector<Visual>& visuals, const std::string& indent) const {
-    if (!enabled_) return;
+  /// The geoms of `visuals`; with `all_or_nothing` (a link that has capsules
+  /// to fall back on) none unless every one of its meshes was found.
+  void geoms(std::ostringstream& x, const std::vector<Visual>& visuals, const std::string& indent,
+             bool all_or_nothing) const {
+    if (!enabled_ || (all_or_nothing && !complete(visuals))) return;
     for (const Visual& v : visuals) {
       const std::string where = "pos=\"" + vec(v.pose.translation()) + "\" quat=\"" + quat(v.pose.linear()) + "\"";
       char rgba[64];
@@ -283,7 +286,7 @@ std::string make_mjcf(const Model& model, const MjcfConfig& cfg) {
   }
   if (!model.body_visuals.empty() && cfg.visuals) {
     x << "    <body name=\"body_visual\">\n";
-    visuals.geoms(x, model.body_visuals, "      ");
+    visuals.geoms(x, model.body_visuals, "      ", !model.body.empty());
     x << "    </body>\n";
   }
 
@@ -309,7 +312,7 @@ std::string make_mjcf(const Model& model, const MjcfConfig& cfg) {
       const int group = visuals.complete(j.link_visuals) ? kHiddenGroup : kCapsuleGroup;
       for (const Capsule& c : j.link_geometry)
         capsule_geom(x, c, link_rgba(int(i)), self, other | kBodyBit, in, group);
-      visuals.geoms(x, j.link_visuals, in);
+      visuals.geoms(x, j.link_visuals, in, !j.link_geometry.empty());
       if (i + 1 == arm.joints.size())
         x << in << "<site name=\"" << to_string(Arm(a)) << "_gripper\" pos=\"" << vec(arm.tool.translation())
           << "\" size=\"0.012\" rgba=\"0.9 0.9 0.9 1\"/>\n";

@@ -143,6 +143,7 @@ TEST(MujocoModelTest, MissingMeshFolderFallsBackToCapsulesWithOneWarning) {
   EXPECT_NE(warnings.got[0].find("capsules"), std::string::npos) << warnings.got[0];
   EXPECT_EQ(warnings.got[0].find('\n'), std::string::npos);
   EXPECT_EQ(m->nmesh, 0);
+  for (int g = 0; g < m->ngeom; ++g) EXPECT_NE(m->geom_group[g], kVisualGroup) << "a visual without its meshes";
   EXPECT_EQ(count_geoms(m.get(), mjGEOM_CAPSULE, kHiddenGroup), 0);
   EXPECT_GT(count_geoms(m.get(), mjGEOM_CAPSULE, kCapsuleGroup), 20);
   // A second model says nothing more (one warning per process, not per backend).

@@ -42,7 +42,8 @@ inline constexpr int kHiddenGroup = 3;   ///< capsules a link's visuals stand fo
 /// link_mass spread over them by volume). The capsules collide; the visuals
 /// (cfg.visuals) are drawn in their stead: a mesh file that is missing is
 /// left out with a one-line warning (util::warn, once per process) and its
-/// link's capsules are drawn. The floor sits under the body's capsules;
+/// link is drawn as its capsules (none of that link's visuals; the fixed body
+/// of a model without body capsules keeps the visuals that were found). The floor sits under the body's capsules;
 /// compile_model() moves it under everything drawn of the fixed body.
 std::string make_mjcf(const Model& model, const MjcfConfig& cfg = {});
 

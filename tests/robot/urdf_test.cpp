@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <random>
@@ -166,6 +167,38 @@ TEST(LoadUrdf, ReferenceBaxterGivesTheSameModelAsBaxter) {
   }
   const Model hands = load_urdf(path, UrdfArms{"base", "left_hand", "right_hand"});
   EXPECT_NEAR(hands.arms[0].tool.translation().z(), 0.11355, 1e-12);
+}
+
+// The visuals land on the link they move with, in its frame (fixed joints
+// folded in), and the rest (pedestal, torso, head) in the base frame.
+TEST(UrdfTest, VisualsAreOnTheLinksTheyMoveWith) {
+  const std::string urdf = std::string(ROBODANCE_SOURCE_DIR) + "/tests/fixtures/toy_robot/urdf/toy.urdf";
+  const Model m = load_urdf(urdf, {"base", "left_hand", "right_hand"});
+  ASSERT_EQ(m.arms[0].joints.size(), 3u);
+  // Body: the pedestal mesh at the base, the torso box 0.7 + 0.25 m up, the head sphere and screen.
+  ASSERT_EQ(m.body_visuals.size(), 4u);
+  int meshes = 0;
+  for (const Visual& v : m.body_visuals) {
+    if (v.link == "torso") {
+      EXPECT_EQ(v.shape, Visual::Shape::box);
+      EXPECT_NEAR((v.pose.translation() - Eigen::Vector3d(0, 0, 0.95)).norm(), 0.0, 1e-12);
+      EXPECT_NEAR((v.size - Eigen::Vector3d(0.25, 0.4, 0.5)).norm(), 0.0, 1e-12);
+    }
+    if (v.shape == Visual::Shape::mesh) {
+      ++meshes;
+      EXPECT_TRUE(std::filesystem::path(v.mesh).is_absolute()) << v.mesh;  // package:// resolved
+      EXPECT_TRUE(std::filesystem::exists(v.mesh)) << v.mesh;
+    }
+  }
+  EXPECT_EQ(meshes, 1);
+  // The elbow's link: the forearm cylinder 0.14 m down and the hand box past the fixed wrist.
+  const std::vector<Visual>& forearm = m.arms[0].joints[2].link_visuals;
+  ASSERT_EQ(forearm.size(), 2u);
+  EXPECT_NEAR(forearm[0].pose.translation().z() + forearm[1].pose.translation().z(), -0.14 - 0.3, 1e-12);
+  const Visual& upper = m.arms[1].joints[1].link_visuals.at(0);
+  EXPECT_EQ(upper.shape, Visual::Shape::mesh);
+  EXPECT_NEAR(upper.rgba[2], 0.7f, 1e-6);  // the URDF's "blue" material, by name
+  EXPECT_TRUE(m.arms[1].joints[1].link_visuals.at(0).pose.isApprox(Eigen::Isometry3d::Identity()));
 }
 
 }  // namespace

@@ -129,35 +129,37 @@ class Visuals {
   Visuals(const Model& model, bool enabled) : model_(model), enabled_(enabled) {
     if (!enabled_) return;
     namespace fs = std::filesystem;
-    std::map<std::string, std::string> missing;  // file -> link
+    std::map<std::string, std::string> missing;  // file -> link, each said on its own
+    int unplaced = 0;                            // relative names with no (existing) folder
+    const bool have_dir = !model.visual_dir.empty() && fs::is_directory(model.visual_dir);
     auto visit = [&](const Visual& v) {
       if (v.shape != Visual::Shape::mesh) return;
-      const fs::path p = fs::path(v.mesh).is_absolute() || model.visual_dir.empty()
-                             ? fs::path(v.mesh) : fs::path(model.visual_dir) / v.mesh;
-      std::error_code ec;
-      if (!fs::path(v.mesh).is_absolute() && model.visual_dir.empty()) {
-        missing.emplace(p.string(), v.link);
-      } else if (!fs::is_regular_file(p, ec)) {
-        missing.emplace(p.string(), v.link);
-      } else {
-        const std::string key = p.string() + "|" + vec(v.size);
-        if (!assets_.count(key)) assets_[key] = {"mesh" + std::to_string(assets_.size()), p.string(), vec(v.size)};
+      const bool relative = !fs::path(v.mesh).is_absolute();
+      if (relative && !have_dir) {
+        ++unplaced;
+        return;
       }
+      const fs::path p = relative ? fs::path(model.visual_dir) / v.mesh : fs::path(v.mesh);
+      std::error_code ec;
+      if (!fs::is_regular_file(p, ec)) {
+        missing.emplace(p.string(), v.link);
+        return;
+      }
+      const std::string key = p.string() + "|" + vec(v.size);
+      if (!assets_.count(key)) assets_[key] = {"mesh" + std::to_string(assets_.size()), p.string(), vec(v.size)};
     };
     for (const ArmChain& arm : model.arms)
       for (const Joint& j : arm.joints)
         for (const Visual& v : j.link_visuals) visit(v);
     for (const Visual& v : model.body_visuals) visit(v);
     const std::string who = model.name.empty() ? "robot" : model.name;
-    if (model.visual_dir.empty() && !missing.empty()) {
-      warn_once(who + ": its meshes were not found (" + std::to_string(missing.size()) +
+    if (unplaced > 0 && model.visual_dir.empty())
+      warn_once(who + ": its meshes were not found (" + std::to_string(unplaced) +
                 " files; set ROBODANCE_DATA_DIR to the folder holding baxter_meshes/): drawn as capsules");
-    } else if (!missing.empty() && !fs::is_directory(model.visual_dir)) {
+    else if (unplaced > 0)
       warn_once(who + ": mesh folder " + model.visual_dir + " not found: drawn as capsules");
-    } else {
-      for (const auto& [file, link] : missing)
-        warn_once(who + ": mesh " + file + " not found: link '" + link + "' drawn as capsules");
-    }
+    for (const auto& [file, link] : missing)
+      warn_once(who + ": mesh " + file + " not found: link '" + link + "' drawn as capsules");
   }
 
   std::string assets() const {

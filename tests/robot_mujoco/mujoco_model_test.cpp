@@ -151,6 +151,33 @@ TEST(MujocoModelTest, MissingMeshFolderFallsBackToCapsulesWithOneWarning) {
   EXPECT_EQ(warnings.got.size(), 1u);
 }
 
+TEST(MujocoModelTest, OneMissingMeshIsThatLinksCapsules) {
+  Model model = baxter();
+  ASSERT_FALSE(model.visual_dir.empty());
+  test::TempDir dir;
+  for (const auto& e : std::filesystem::directory_iterator(model.visual_dir))
+    if (e.path().filename() != "W2.stl") std::filesystem::copy(e.path(), dir.path() / e.path().filename());
+  model.visual_dir = dir.path().string();
+  CaptureWarnings warnings;
+  const MjModelPtr m = compile_model(model);
+  ASSERT_EQ(warnings.got.size(), 1u);  // one file, both wrists
+  EXPECT_NE(warnings.got[0].find("W2.stl"), std::string::npos) << warnings.got[0];
+  EXPECT_NE(warnings.got[0].find("'wrist' drawn as capsules"), std::string::npos) << warnings.got[0];
+  EXPECT_EQ(m->nmesh, 10);
+  for (const char* wrist : {"left_w2", "right_w2", "left_w1"}) {
+    const int b = mj_name2id(m.get(), mjOBJ_BODY, wrist);
+    ASSERT_GE(b, 0);
+    int shown = 0, visuals = 0;
+    for (int g = m->body_geomadr[b]; g < m->body_geomadr[b] + m->body_geomnum[b]; ++g) {
+      shown += m->geom_group[g] == kCapsuleGroup;
+      visuals += m->geom_group[g] == kVisualGroup;
+    }
+    const bool w2 = std::string(wrist).ends_with("w2");
+    EXPECT_EQ(shown > 0, w2) << wrist;      // the wrists' capsules are drawn, not the w1 link's
+    EXPECT_EQ(visuals > 0, !w2) << wrist;   // nor the wrist's gripper box over them
+  }
+}
+
 std::filesystem::path toy_urdf() {
   return std::filesystem::path(ROBODANCE_SOURCE_DIR) / "tests/fixtures/toy_robot/urdf/toy.urdf";
 }

@@ -53,8 +53,9 @@ void expect_framed_and_upright(const robot::MujocoBackend& sim, const robot::Pos
     EXPECT_LT(h.y(), f.y());                          // the head above the foot: upright
     EXPECT_LT(f.y() - h.y(), rows + 2);               // both within the silhouette
     EXPECT_GT(f.y(), s.bottom - 0.2 * rows);          // the pedestal reaches the bottom part
-    if (pose.name == poses.poses.front().name)        // arms low: the head is the top
+    if (pose.name == poses.poses.front().name) {      // arms low: the head is the top
       EXPECT_LT(h.y(), s.top + 0.2 * rows);
+    }
   }
 }
 

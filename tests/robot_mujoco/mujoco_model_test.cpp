@@ -106,7 +106,9 @@ TEST(MujocoModelTest, BaxterIsDrawnFromItsMeshesAndCollidesWithItsCapsules) {
   int capsules = 0;
   for (int g = 0; g < m->ngeom; ++g) {
     const bool collides = m->geom_contype[g] || m->geom_conaffinity[g];
-    if (m->geom_group[g] == kVisualGroup) EXPECT_FALSE(collides) << "visual geom " << g << " collides";
+    if (m->geom_group[g] == kVisualGroup) {
+      EXPECT_FALSE(collides) << "visual geom " << g << " collides";
+    }
     if (m->geom_type[g] == mjGEOM_CAPSULE || m->geom_type[g] == mjGEOM_SPHERE) {
       if (!collides) continue;  // a visual sphere
       ++capsules;

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::dance {
 namespace {
@@ -104,7 +105,7 @@ int first_move_beat(const beat::Beats& beats) {
 }
 
 Seconds learning_beat_period(const beat::Beats& beats, int beats_per_move) {
-  if (beats_per_move < 1) throw Error(kWhat, "beats_per_move must be >= 1");
+  util::require(beats_per_move >= 1, kWhat, "beats_per_move", ">= 1", beats_per_move);
   const std::vector<Seconds>& t = beats.times_s;
   const std::size_t k = std::size_t(beats_per_move);
   std::vector<Seconds> windows;
@@ -122,12 +123,15 @@ Choreography choreograph(robot::Backend& backend, const robot::PoseSet& poses, c
                          const beat::Beats& beats, const ChoreographyConfig& cfg) {
   table.check_matches(poses, "Q table");
   check_beats(beats);
-  if (cfg.beats_per_move < 1) throw Error(kWhat, "beats_per_move must be >= 1");
-  if (cfg.start_pose < 0 || cfg.start_pose >= poses.size()) throw Error(kWhat, "start_pose is not a pose");
-  if (!(cfg.varied_tolerance >= 0.0)) throw Error(kWhat, "varied_tolerance must be >= 0");
+  util::require(cfg.beats_per_move >= 1, kWhat, "beats_per_move", ">= 1", cfg.beats_per_move);
+  if (cfg.start_pose < 0 || cfg.start_pose >= poses.size())
+    util::field_error(kWhat, "start_pose", "a pose index in 0.." + util::check_value(poses.size() - 1), cfg.start_pose);
+  util::require(cfg.varied_tolerance >= 0.0, kWhat, "varied_tolerance", ">= 0", cfg.varied_tolerance);
   const robot::Model& model = backend.model();
   for (const robot::Pose& p : poses.poses)
-    if (p.q.size() != model.nq()) throw Error(kWhat, "pose '" + p.name + "' does not fit the " + model.name + " model");
+    if (p.q.size() != model.nq())
+      util::size_error(kWhat, "pose '" + p.name + "': the " + model.name + " model needs", std::size_t(model.nq()),
+                       std::size_t(p.q.size()), "joint angles");
 
   Choreography out;
   out.bpm = beats.bpm;

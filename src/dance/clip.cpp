@@ -6,6 +6,7 @@
 
 #include "robodance/audio/decoder.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::dance {
 
@@ -63,7 +64,7 @@ void add_bars(MotionClip& clip, const beat::Beats& beats) {
 }
 
 std::vector<float> audio_envelope(const std::string& path, double rate_hz) {
-  if (!(rate_hz > 0.0)) throw Error(path, "the envelope rate must be > 0");
+  util::require(rate_hz > 0.0, path, "the envelope rate", "> 0 Hz", rate_hz);
   // 8 kHz is plenty for a loudness envelope and keeps the decoding cheap.
   audio::StreamConfig sc;
   sc.sample_rate = 8000;

@@ -8,6 +8,7 @@
 
 #include "robodance/error.hpp"
 #include "robodance/util/atomic_file.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::dance {
 namespace {
@@ -140,9 +141,8 @@ void write_trajectory_csv(const Choreography& c, const std::string& path) {
   }
   out += '\n';
   for (const robot::JointSample& s : c.trace) {
-    if (std::size_t(s.q.size()) != c.joint_names.size())
-      throw Error(path, "a trace sample has " + std::to_string(s.q.size()) + " joints, expected " +
-                            std::to_string(c.joint_names.size()));
+    util::check_size(path, "a trace sample needs", c.joint_names.size(), std::size_t(s.q.size()),
+                     "joint angles (one per joint name)");
     out += number(s.t_s);
     for (Eigen::Index i = 0; i < s.q.size(); ++i) {
       out += ',';  // (not "," + number(): GCC 12 warns falsely on it, -Wrestrict)

@@ -5,13 +5,16 @@
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
 #include "robodance/robot/kinematic_backend.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::dance {
 
 void TempoBands::validate() const {
-  if (!(min_bpm > 0.0 && max_bpm > min_bpm && std::isfinite(max_bpm)))
-    throw Error("tempo bands", "need 0 < min_bpm < max_bpm");
-  if (!(ratio > 1.001 && ratio < 2.0)) throw Error("tempo bands", "ratio must be in (1.001, 2)");
+  constexpr util::Checks require{"tempo bands"};
+  require(min_bpm > 0.0, "min_bpm", "> 0", min_bpm);
+  if (!(max_bpm > min_bpm && std::isfinite(max_bpm)))
+    require.fail("max_bpm", "finite and above min_bpm = " + util::check_value(min_bpm), max_bpm);
+  require(ratio > 1.001 && ratio < 2.0, "ratio", "in (1.001, 2)", ratio);
 }
 
 int TempoBands::count() const {
@@ -27,17 +30,21 @@ Bpm TempoBands::lower(int band) const { return min_bpm * std::pow(ratio, band); 
 Bpm TempoBands::upper(int band) const { return min_bpm * std::pow(ratio, band + 1); }
 
 void LiveDanceConfig::validate() const {
-  auto bad = [](const std::string& m) { throw Error("live dance", m); };
-  if (!(context_s >= 0.0)) bad("context_s must be >= 0");
-  if (learning.beats_per_move < 1 || learning.beats_per_move > 16) bad("beats_per_move must be 1..16");
+  constexpr util::Checks require{"live dance"};
+  require(context_s >= 0.0, "context_s", ">= 0", context_s);
+  require(learning.beats_per_move >= 1 && learning.beats_per_move <= 16, "learning.beats_per_move", "in 1..16",
+          learning.beats_per_move);
   bands.validate();
-  if (!(learning.alpha > 0.0 && learning.alpha <= 1.0)) bad("alpha must be in (0, 1]");
-  if (!(learning.gamma >= 0.0 && learning.gamma < 1.0)) bad("gamma must be in [0, 1)");
-  if (!(record_hz >= 0.0 && record_hz <= 1000.0)) bad("record_hz must be in [0, 1000]");
-  if (!(max_learning_lag_s >= 0.0)) bad("max_learning_lag_s must be >= 0");
+  require(learning.alpha > 0.0 && learning.alpha <= 1.0, "learning.alpha", "in (0, 1]", learning.alpha);
+  require(learning.gamma >= 0.0 && learning.gamma < 1.0, "learning.gamma", "in [0, 1)", learning.gamma);
+  require(record_hz >= 0.0 && record_hz <= 1000.0, "record_hz", "in [0, 1000]", record_hz);
+  require(max_learning_lag_s >= 0.0, "max_learning_lag_s", ">= 0", max_learning_lag_s);
   // Below the fastest band's move, so that a shortened move stays positive.
-  if (!(move_margin_s >= 0.0 && move_margin_s < 0.5 * learning.beats_per_move * 60.0 / bands.max_bpm))
-    bad("move_margin_s must be >= 0 and under half the fastest band's move");
+  const Seconds half_move_s = 0.5 * learning.beats_per_move * 60.0 / bands.max_bpm;
+  if (!(move_margin_s >= 0.0 && move_margin_s < half_move_s))
+    require.fail("move_margin_s",
+                 "in [0, " + util::check_value(half_move_s) + ") s (under half the fastest band's move)",
+                 move_margin_s);
 }
 
 learn::LearningResult learn_band_kinematic(const robot::Model& model, const robot::PoseSet& poses, Bpm bpm,

@@ -1,24 +1,21 @@
 // LiveSession: the causal tracker on a live stream, its beats reported once
 // and in order, tempo changes, and the dancer fed with every beat.
 #include <cmath>
-#include <cstdio>
 #include <exception>
 #include <optional>
 
 #include "live_dancer_thread.hpp"
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::dance {
 
 void LiveSessionConfig::validate() const {
   tracker.validate();
   if (network) learned.validate();
-  if (!(tempo_change_ratio > 0.0 && tempo_change_ratio < 1.0)) {
-    char msg[96];
-    std::snprintf(msg, sizeof msg, "tempo_change_ratio must be in (0, 1), got %g", tempo_change_ratio);
-    throw Error("live session", msg);
-  }
+  util::require(tempo_change_ratio > 0.0 && tempo_change_ratio < 1.0, "live session", "tempo_change_ratio", "in (0, 1)",
+                tempo_change_ratio);
 }
 
 struct LiveSession::Impl {

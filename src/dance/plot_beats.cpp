@@ -9,6 +9,7 @@
 #include "robodance/beat/stft.hpp"
 #include "robodance/dance/plot.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::dance {
 namespace {
@@ -335,12 +336,12 @@ void plot_beats_figure(const std::string& png_path, std::span<const float> audio
                        const beat::Beats& beats, std::span<const float> odf, double odf_rate_hz,
                        const BeatsFigureConfig& cfg) {
   check_size(png_path, cfg.width_px, cfg.height_px);
-  if (sample_rate < 1000 || sample_rate > 384000)
-    throw Error(png_path, "sample rate must be in 1000..384000 Hz, got " + std::to_string(sample_rate));
+  const util::Checks require{png_path};
+  require(sample_rate >= 1000 && sample_rate <= 384000, "sample rate", "in 1000..384000 Hz", sample_rate);
   if (audio.empty()) throw Error(png_path, "no audio samples to plot");
-  if (!odf.empty() && !(odf_rate_hz > 0.0 && std::isfinite(odf_rate_hz)))
-    throw Error(png_path, "the onset function's rate must be > 0 Hz, got " + format("%g", odf_rate_hz));
-  if (!(cfg.dynamic_range_db > 0.0)) throw Error(png_path, "dynamic_range_db must be > 0");
+  if (!odf.empty())
+    require(odf_rate_hz > 0.0 && std::isfinite(odf_rate_hz), "the onset function's rate", "> 0 Hz", odf_rate_hz);
+  require(cfg.dynamic_range_db > 0.0, "dynamic_range_db", "> 0", cfg.dynamic_range_db);
   const Seconds audio_s = double(audio.size()) / sample_rate;
   Span span{std::clamp(cfg.start_s, 0.0, audio_s), cfg.end_s > cfg.start_s ? std::min(cfg.end_s, audio_s) : audio_s};
   if (!(span.t1 > span.t0)) throw Error(png_path, "the time span to plot is empty (start_s is past the end)");

@@ -15,6 +15,7 @@
 
 #include "robodance/error.hpp"
 #include "robodance/util/atomic_file.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::dance::plot {
 namespace {
@@ -203,10 +204,8 @@ void Canvas::save_png(const std::string& path) const {
 }
 
 void check_size(const std::string& path, int width_px, int height_px) {
-  if (width_px < 320 || width_px > 8000)
-    throw Error(path, "width_px must be in 320..8000, got " + std::to_string(width_px));
-  if (height_px < 240 || height_px > 8000)
-    throw Error(path, "height_px must be in 240..8000, got " + std::to_string(height_px));
+  util::require(width_px >= 320 && width_px <= 8000, path, "width_px", "in 320..8000", width_px);
+  util::require(height_px >= 240 && height_px <= 8000, path, "height_px", "in 240..8000", height_px);
 }
 
 }  // namespace robodance::dance::plot

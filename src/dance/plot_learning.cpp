@@ -7,6 +7,7 @@
 #include "dance/plot_canvas.hpp"
 #include "robodance/dance/plot.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::dance {
 namespace {
@@ -64,7 +65,7 @@ Ticks integer_ticks(double lo, double hi, int target) {
 void plot_learning_curve(const std::string& png_path, std::span<const double> reward_per_move, int window,
                          const std::string& title, const CurveFigureConfig& cfg) {
   check_size(png_path, cfg.width_px, cfg.height_px);
-  if (window < 1) throw Error(png_path, "the moving-average window must be >= 1 move, got " + std::to_string(window));
+  util::require(window >= 1, png_path, "the moving-average window", ">= 1 move", window);
   for (std::size_t i = 0; i < reward_per_move.size(); ++i)
     if (!std::isfinite(reward_per_move[i]))
       throw Error(png_path, "reward of move " + std::to_string(i + 1) + " is not finite");

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::learn {
 namespace {
@@ -17,23 +18,28 @@ const char* const kWhat = "q-learning";
 
 void check_config(const QLearningConfig& cfg, const robot::PoseSet& poses, const robot::Model& model,
                   Seconds beat_period_s) {
-  if (!(cfg.alpha > 0.0 && cfg.alpha <= 1.0)) throw Error(kWhat, "alpha must be in (0, 1]");
-  if (!(cfg.gamma >= 0.0 && cfg.gamma < 1.0)) throw Error(kWhat, "gamma must be in [0, 1)");
-  for (double p : {cfg.p_greedy_explore, cfg.p_greedy_advanced})
-    if (!(p >= 0.0 && p <= 1.0)) throw Error(kWhat, "greedy probabilities must be in [0, 1]");
-  if (cfg.moves < 0 || cfg.advanced_after < 0) throw Error(kWhat, "moves and advanced_after must be >= 0");
-  if (cfg.beats_per_move < 1) throw Error(kWhat, "beats_per_move must be >= 1");
-  if (!std::isfinite(cfg.initial_q)) throw Error(kWhat, "initial_q must be finite");
-  if (!(cfg.settle_s >= 0.0) || !std::isfinite(cfg.settle_s)) throw Error(kWhat, "settle_s must be >= 0");
-  if (cfg.curve_window < 1) throw Error(kWhat, "curve_window must be >= 1");
-  if (!std::isfinite(beat_period_s) || !(beat_period_s > 0.0))
-    throw Error(kWhat, "the beat period must be positive (is the track silent?)");
-  if (poses.size() < 2) throw Error(kWhat, "learning needs at least 2 poses");
-  if (cfg.start_pose < 0 || cfg.start_pose >= poses.size()) throw Error(kWhat, "start_pose is not a pose");
+  const util::Checks require{kWhat};
+  require(cfg.alpha > 0.0 && cfg.alpha <= 1.0, "alpha", "in (0, 1]", cfg.alpha);
+  require(cfg.gamma >= 0.0 && cfg.gamma < 1.0, "gamma", "in [0, 1)", cfg.gamma);
+  require(cfg.p_greedy_explore >= 0.0 && cfg.p_greedy_explore <= 1.0, "p_greedy_explore", "in [0, 1]",
+          cfg.p_greedy_explore);
+  require(cfg.p_greedy_advanced >= 0.0 && cfg.p_greedy_advanced <= 1.0, "p_greedy_advanced", "in [0, 1]",
+          cfg.p_greedy_advanced);
+  require(cfg.moves >= 0, "moves", ">= 0", cfg.moves);
+  require(cfg.advanced_after >= 0, "advanced_after", ">= 0", cfg.advanced_after);
+  require(cfg.beats_per_move >= 1, "beats_per_move", ">= 1", cfg.beats_per_move);
+  require(std::isfinite(cfg.initial_q), "initial_q", "finite", cfg.initial_q);
+  require(cfg.settle_s >= 0.0 && std::isfinite(cfg.settle_s), "settle_s", "finite and >= 0", cfg.settle_s);
+  require(cfg.curve_window >= 1, "curve_window", ">= 1", cfg.curve_window);
+  require(std::isfinite(beat_period_s) && beat_period_s > 0.0, "the beat period",
+          "finite and > 0 s (is the track silent?)", beat_period_s);
+  util::check_min_size(kWhat, "learning needs at least", 2, std::size_t(poses.size()), "poses");
+  if (cfg.start_pose < 0 || cfg.start_pose >= poses.size())
+    require.fail("start_pose", "a pose index in 0.." + util::check_value(poses.size() - 1), cfg.start_pose);
   for (const robot::Pose& p : poses.poses)
     if (p.q.size() != model.nq())
-      throw Error(kWhat, "pose '" + p.name + "' has " + std::to_string(p.q.size()) + " angles, the " + model.name +
-                             " model " + std::to_string(model.nq()));
+      util::size_error(kWhat, "pose '" + p.name + "': the " + model.name + " model needs", std::size_t(model.nq()),
+                       std::size_t(p.q.size()), "joint angles");
 }
 
 }  // namespace
@@ -45,7 +51,7 @@ double LearningResult::mean_reward() const {
 double uniform01(std::mt19937_64& rng) { return double(rng() >> 11) * 0x1.0p-53; }
 
 int uniform_index(std::mt19937_64& rng, int n) {
-  if (n <= 0) throw Error(kWhat, "uniform_index needs n >= 1");
+  util::require(n >= 1, "uniform_index", "n", ">= 1", n);
   // Rejection keeps every index equally likely (no modulo bias).
   const std::uint64_t un = std::uint64_t(n);
   const std::uint64_t limit = std::numeric_limits<std::uint64_t>::max() - std::numeric_limits<std::uint64_t>::max() % un;

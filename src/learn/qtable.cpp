@@ -10,6 +10,7 @@
 
 #include "robodance/error.hpp"
 #include "robodance/util/atomic_file.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::learn {
 namespace {
@@ -69,7 +70,7 @@ std::vector<std::string> split_csv(const std::string& line) {
 
 QTable::QTable(std::vector<std::string> pose_names, std::string fingerprint, double initial)
     : n_(int(pose_names.size())), names_(std::move(pose_names)), fingerprint_(std::move(fingerprint)), initial_(initial) {
-  if (!std::isfinite(initial)) throw Error("Q table", "the initial value must be finite");
+  util::require(std::isfinite(initial), "Q table", "the initial value", "finite", initial);
   check_names(names_, "Q table");
   q_.assign(std::size_t(n_) * std::size_t(n_), initial);
   visits_.assign(q_.size(), 0);
@@ -78,14 +79,15 @@ QTable::QTable(std::vector<std::string> pose_names, std::string fingerprint, dou
 
 void QTable::record(int s, int a, double reward) {
   const std::size_t i = index(s, a);
-  if (!std::isfinite(reward)) throw Error("Q table", "a reward must be finite");
+  util::require(std::isfinite(reward), "Q table", "a reward", "finite", reward);
   ++visits_[i];
   reward_sum_[i] += reward;
 }
 
 void QTable::set_observations(int s, int a, int visits, double reward_sum) {
   const std::size_t i = index(s, a);
-  if (visits < 0 || !std::isfinite(reward_sum)) throw Error("Q table", "observations must be a count and a finite sum");
+  util::require(visits >= 0, "Q table", "visits", ">= 0", visits);
+  util::require(std::isfinite(reward_sum), "Q table", "reward_sum", "finite", reward_sum);
   visits_[i] = visits;
   reward_sum_[i] = reward_sum;
 }

@@ -7,9 +7,18 @@
 
 #include "robodance/error.hpp"
 #include "robodance/robot/kinematics.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::robot {
 namespace {
+
+/// "path collision check: start: expected 14 joint angles, got 7" (or "target: ...").
+void check_ends(const Model& model, const JointVector& from, const JointVector& target) {
+  util::check_size("path collision check", "start: expected", std::size_t(model.nq()), std::size_t(from.size()),
+                   "joint angles");
+  util::check_size("path collision check", "target: expected", std::size_t(model.nq()), std::size_t(target.size()),
+                   "joint angles");
+}
 
 /// A capsule moved to the base frame, remembering which link it belongs to.
 struct Placed {
@@ -49,9 +58,7 @@ std::string body_name(const Model& model, int body) {
 /// The closest checked pair at q. (All pairs are always measured: a path check
 /// spends nearly all its time on free samples, where no early exit could help.)
 Contact closest(const Model& model, const JointVector& q, Scratch& s) {
-  if (q.size() != model.nq())
-    throw Error("collision check", "expected " + std::to_string(model.nq()) + " joint angles, got " +
-                                       std::to_string(q.size()));
+  util::check_size("collision check", "expected", std::size_t(model.nq()), std::size_t(q.size()), "joint angles");
   place_arm(model, q, Arm::left, s);
   place_arm(model, q, Arm::right, s);
   double best = std::numeric_limits<double>::infinity();
@@ -229,8 +236,7 @@ std::optional<Contact> find_sampled_path_collision(const Model& model, const Joi
                                                    const std::vector<std::array<double, kArms>>& progress,
                                                    const std::function<void(int k, JointVector& q)>& configuration,
                                                    const CollisionConfig& cfg) {
-  if (from.size() != model.nq() || target.size() != model.nq())
-    throw Error("path collision check", "expected " + std::to_string(model.nq()) + " joint angles at both ends");
+  check_ends(model, from, target);
   // A quintic's phase, rounded, may step back by an ulp: allow kBack of it. Then
   // for j > k, |p_j - p_k| <= (running max of p up to j) - p_k + kBack, a bound
   // that only grows with j, so the next due sample can be searched for.
@@ -409,9 +415,8 @@ std::optional<Contact> sampled_straight_path(const Model& model, const JointVect
 
 std::optional<Contact> find_path_collision(const Model& model, const JointVector& q0, const JointVector& q1,
                                            const CollisionConfig& cfg) {
-  if (q0.size() != model.nq() || q1.size() != model.nq())
-    throw Error("path collision check", "expected " + std::to_string(model.nq()) + " joint angles at both ends");
-  if (!(cfg.path_step_rad > 0.0)) throw Error("path collision check", "path_step_rad must be positive");
+  check_ends(model, q0, q1);
+  util::require(cfg.path_step_rad > 0.0, "path collision check", "path_step_rad", "> 0", cfg.path_step_rad);
   if (!std::lexicographical_compare(q1.begin(), q1.end(), q0.begin(), q0.end()))
     return sampled_straight_path(model, q0, q1, cfg);
   // Sampled from q1, the verdict is the one q1 -> q0 gets; a contact is then

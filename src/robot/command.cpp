@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::robot {
 
@@ -22,18 +23,16 @@ namespace {
 const char* const kWhat = "move command";
 
 void check_size_finite(const Model& model, const JointVector& q, const char* name) {
-  if (q.size() != model.nq()) {
-    std::ostringstream m;
-    m << name << " has " << q.size() << " joint angles, expected " << model.nq();
-    throw Error(kWhat, m.str());
-  }
+  if (q.size() != model.nq())  // (the message is built only on failure)
+    util::size_error(kWhat, std::string(name) + ": expected", std::size_t(model.nq()), std::size_t(q.size()),
+                     "joint angles");
   for (int i = 0; i < model.nq(); ++i)
     if (!std::isfinite(q[i])) throw Error(kWhat, std::string(name) + " joint " + model.joint(i).name + " is not a finite number");
 }
 
 void check_velocity_limits(const Model& model, const CommandConfig& cfg) {
-  if (!(cfg.velocity_margin > 0.0) || cfg.velocity_margin > 1.0)
-    throw Error(kWhat, "velocity_margin must be in (0, 1]");
+  util::require(cfg.velocity_margin > 0.0 && cfg.velocity_margin <= 1.0, kWhat, "velocity_margin", "in (0, 1]",
+                cfg.velocity_margin);
   for (int i = 0; i < model.nq(); ++i)
     if (!(model.limits(i).velocity > 0.0))
       throw Error(kWhat, "joint " + model.joint(i).name + " has no positive velocity limit");
@@ -121,10 +120,14 @@ bool fits_in(const Model& model, const JointVector& from, const JointVector& tar
 std::optional<Contact> find_move_collision(const Model& model, const JointVector& from, const JointVector& target,
                                            const std::array<Seconds, kArms>& profile_s, const CollisionConfig& cfg) {
   if (profile_s[0] == profile_s[1]) return find_path_collision(model, from, target, cfg);
-  if (from.size() != model.nq() || target.size() != model.nq())
-    throw Error("path collision check", "expected " + std::to_string(model.nq()) + " joint angles at both ends");
-  if (!(cfg.path_step_rad > 0.0)) throw Error("path collision check", "path_step_rad must be positive");
-  if (!(profile_s[0] > 0.0) || !(profile_s[1] > 0.0)) throw Error("path collision check", "profiles must be positive");
+  constexpr util::Checks require{"path collision check"};
+  util::check_size(require.component, "start: expected", std::size_t(model.nq()), std::size_t(from.size()),
+                   "joint angles");
+  util::check_size(require.component, "target: expected", std::size_t(model.nq()), std::size_t(target.size()),
+                   "joint angles");
+  require(cfg.path_step_rad > 0.0, "path_step_rad", "> 0", cfg.path_step_rad);
+  require(profile_s[0] > 0.0, "the left arm's profile", "> 0 s", profile_s[0]);
+  require(profile_s[1] > 0.0, "the right arm's profile", "> 0 s", profile_s[1]);
   const Seconds T = std::max(profile_s[0], profile_s[1]);
   // Over a time step T / n an arm's joint moves at most 1.875 |dq| (T / T_arm) / n.
   double worst = 0.0;
@@ -258,7 +261,7 @@ MoveCommand make_move_command(const Model& model, const JointVector& from, const
 
 std::vector<TrajectoryPoint> goal_points(const Model& model, const JointVector& from, const MoveCommand& cmd, Arm arm,
                                          int n_points) {
-  if (n_points < 2) throw Error("goal points", "a goal needs at least 2 points, got " + std::to_string(n_points));
+  util::require(n_points >= 2, "goal points", "n_points", ">= 2", n_points);
   check_size_finite(model, from, "start position");
   check_size_finite(model, cmd.target, "target");
   const Seconds T = std::max(cmd.profile_s[std::size_t(arm)], cmd.duration_s);

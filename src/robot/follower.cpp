@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::robot {
 namespace {
@@ -19,11 +20,13 @@ constexpr long kHoldWritten = -3;
 }  // namespace
 
 void FollowerConfig::validate(const char* what) const {
-  if (goal_points < 2) throw Error(what, "goal_points must be >= 2");
-  if (!(jtas.rate_hz > 0.0) || !std::isfinite(jtas.rate_hz)) throw Error(what, "the JTAS rate must be positive");
-  if (!(jtas.goal_time_s >= 0.0) || !(jtas.path_tolerance_rad > 0.0) || !(reach_tolerance_rad >= 0.0) ||
-      !(from_tolerance_rad >= 0.0))
-    throw Error(what, "goal_time_s, reach_tolerance_rad and from_tolerance_rad must be >= 0, path_tolerance_rad > 0");
+  const util::Checks require{what};
+  require(goal_points >= 2, "goal_points", ">= 2", goal_points);
+  require(jtas.rate_hz > 0.0 && std::isfinite(jtas.rate_hz), "jtas.rate_hz", "finite and > 0", jtas.rate_hz);
+  require(jtas.goal_time_s >= 0.0, "jtas.goal_time_s", ">= 0", jtas.goal_time_s);
+  require(jtas.path_tolerance_rad > 0.0, "jtas.path_tolerance_rad", "> 0", jtas.path_tolerance_rad);
+  require(reach_tolerance_rad >= 0.0, "reach_tolerance_rad", ">= 0", reach_tolerance_rad);
+  require(from_tolerance_rad >= 0.0, "from_tolerance_rad", ">= 0", from_tolerance_rad);
 }
 
 std::array<bool, kArms> reached(const Model& model, const JointVector& q, const JointVector& target, Radians tol) {
@@ -39,11 +42,8 @@ std::array<bool, kArms> reached(const Model& model, const JointVector& q, const 
 
 void check_move_command(const Model& model, const MoveCommand& cmd, Seconds clock_s, const char* what) {
   const int n = model.nq();
-  if (cmd.target.size() != n) {
-    std::ostringstream m;
-    m << "move command has " << cmd.target.size() << " joint angles, expected " << n;
-    throw Error(what, m.str());
-  }
+  util::check_size(what, "move command target: expected", std::size_t(n), std::size_t(cmd.target.size()),
+                   "joint angles");
   if (!cmd.target.allFinite()) throw Error(what, "move command target is not finite");
   if (!std::isfinite(cmd.duration_s) || !(cmd.duration_s > 0.0)) throw Error(what, "move command has no duration");
   if (!std::isfinite(cmd.start_s) || cmd.start_s < clock_s - kTimeEpsilon) {
@@ -52,7 +52,9 @@ void check_move_command(const Model& model, const MoveCommand& cmd, Seconds cloc
       << " s): the JTAS would skip ahead";
     throw Error(what, m.str());
   }
-  if (cmd.from.size() != 0 && cmd.from.size() != n) throw Error(what, "move command's start position has the wrong size");
+  if (cmd.from.size() != 0)
+    util::check_size(what, "move command start position: expected", std::size_t(n), std::size_t(cmd.from.size()),
+                     "joint angles");
 }
 
 std::string from_mismatch(const Model& model, const MoveCommand& cmd, const JointVector& q, Seconds t_s,
@@ -72,7 +74,8 @@ std::string from_mismatch(const Model& model, const MoveCommand& cmd, const Join
 TrajectoryFollower::TrajectoryFollower(const Model& model, const FollowerConfig& cfg, const JointVector& q0)
     : cfg_(cfg) {
   cfg_.validate("trajectory follower");
-  if (q0.size() != model.nq()) throw Error("trajectory follower", "start position of the wrong size");
+  util::check_size("trajectory follower", "start position: expected", std::size_t(model.nq()), std::size_t(q0.size()),
+                   "joint angles");
   for (int i = 0; i < model.nq(); ++i) names_.push_back(model.joint(i).name);
   for (int a = 0; a < kArms; ++a) {
     begin_[std::size_t(a)] = model.arm_offset(Arm(a));
@@ -182,8 +185,13 @@ void TrajectoryFollower::start(Arm arm, const JointVector& arm_current, std::vec
                                Seconds start_s, const JtasConfig& jtas, const std::vector<double>& path_tolerance) {
   const int a = int(arm);
   const std::size_t dof = std::size_t(end_[std::size_t(a)] - begin_[std::size_t(a)]);
-  if ((!path_tolerance.empty() && path_tolerance.size() != dof) || std::size_t(arm_current.size()) != dof)
-    throw Error("trajectory", std::string(to_string(arm)) + " arm goal of the wrong size");
+  // (The message is built only on failure: a move starts a goal per arm.)
+  if (std::size_t(arm_current.size()) != dof)
+    util::size_error("trajectory", std::string(to_string(arm)) + " arm goal: current position: expected", dof,
+                     std::size_t(arm_current.size()), "joint angles");
+  if (!path_tolerance.empty() && path_tolerance.size() != dof)
+    util::size_error("trajectory", std::string(to_string(arm)) + " arm goal: expected", dof, path_tolerance.size(),
+                     "path tolerances");
   // Built in place (a move a learning step): the goal's buffers are reused.
   ArmGoal& g = goal_[std::size_t(a)];
   g.own = CommandedTrajectory(arm_current, std::move(points), start_s, jtas);  // throws before anything changes

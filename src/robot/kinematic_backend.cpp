@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::robot {
 namespace {
@@ -46,7 +47,7 @@ void KinematicBackend::stop() {
 }
 
 void KinematicBackend::set_recording(double hz) {
-  if (!std::isfinite(hz) || hz < 0.0) throw Error(kWhat, "recording rate must be >= 0 Hz");
+  util::require(std::isfinite(hz) && hz >= 0.0, kWhat, "recording rate", "finite and >= 0 Hz", hz);
   record_hz_ = hz;
 }
 

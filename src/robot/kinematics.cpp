@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::robot {
 
@@ -30,9 +31,7 @@ Eigen::Isometry3d joint_frame(const Eigen::Isometry3d& parent, const Joint& j, d
 }
 
 void arm_link_placements(const Model& model, const JointVector& q, Arm arm, std::vector<Eigen::Isometry3d>& out) {
-  if (q.size() != model.nq())
-    throw Error("forward kinematics", "expected " + std::to_string(model.nq()) + " joint angles, got " +
-                                          std::to_string(q.size()));
+  util::check_size("forward kinematics", "expected", std::size_t(model.nq()), std::size_t(q.size()), "joint angles");
   const ArmChain& chain = model.arms[int(arm)];
   const int offset = model.arm_offset(arm);
   out.resize(chain.joints.size() + 1);

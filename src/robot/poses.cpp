@@ -13,6 +13,7 @@
 
 #include "robodance/error.hpp"
 #include "robodance/util/atomic_file.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::robot {
 namespace {
@@ -173,8 +174,8 @@ void save_poses(const std::string& path, const PoseSet& set, const Model& model)
   for (const Pose& p : set.poses) {
     if (!valid_name(p.name)) throw Error(path, "pose '" + p.name + "': not a pose name a file can hold");
     if (p.q.size() != model.nq())
-      throw Error(path, "pose '" + p.name + "' has " + std::to_string(p.q.size()) + " angles, expected " +
-                            std::to_string(model.nq()));
+      util::size_error(path, "pose '" + p.name + "': expected", std::size_t(model.nq()), std::size_t(p.q.size()),
+                       "joint angles");
     out << p.name << ':';
     for (Eigen::Index i = 0; i < p.q.size(); ++i) out << (i == model.arm_dof(Arm::left) ? "  " : " ") << fmt(p.q[i]);
     out << '\n';
@@ -183,8 +184,10 @@ void save_poses(const std::string& path, const PoseSet& set, const Model& model)
 }
 
 Seconds transition_time_s(const Model& model, const JointVector& q0, const JointVector& q1) {
-  if (q0.size() != model.nq() || q1.size() != model.nq())
-    throw Error("transition time", "expected " + std::to_string(model.nq()) + " joint angles at both ends");
+  util::check_size("transition time", "start: expected", std::size_t(model.nq()), std::size_t(q0.size()),
+                   "joint angles");
+  util::check_size("transition time", "target: expected", std::size_t(model.nq()), std::size_t(q1.size()),
+                   "joint angles");
   double t = 0.0;
   for (int j = 0; j < model.nq(); ++j)
     t = std::max(t, kMinJerkPeakVelocityFactor * std::abs(q1[j] - q0[j]) / model.limits(j).velocity);

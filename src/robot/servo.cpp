@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::robot {
 namespace {
@@ -99,10 +100,14 @@ int servo_law(int n, double kp, double dt, const double* __restrict q, const dou
 
 
 void ServoConfig::validate(const char* what) const {
-  if (!(servo_hz > 0.0) || !(position_gain_per_s > 0.0) || !(default_acceleration > 0.0))
-    throw Error(what, "servo_hz, position_gain_per_s and default_acceleration must be positive");
-  if (position_gain_per_s / servo_hz > 0.5)
-    throw Error(what, "position_gain_per_s / servo_hz above 0.5 makes the discrete servo oscillate");
+  const util::Checks require{what};
+  require(servo_hz > 0.0, "servo_hz", "> 0", servo_hz);
+  require(position_gain_per_s > 0.0, "position_gain_per_s", "> 0", position_gain_per_s);
+  require(default_acceleration > 0.0, "default_acceleration", "> 0", default_acceleration);
+  if (position_gain_per_s / servo_hz > 0.5)  // the rule names the bound: built only on failure
+    require.fail("position_gain_per_s",
+                 "<= 0.5 servo_hz = " + util::check_value(0.5 * servo_hz) + " (above, the discrete servo oscillates)",
+                 position_gain_per_s);
 }
 
 ServoLaw::ServoLaw(const Model& model, const ServoConfig& cfg, const char* what) : cfg_(cfg) {

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "robodance/error.hpp"
+#include "robodance/util/check.hpp"
 
 namespace robodance::robot {
 namespace {
@@ -96,7 +97,7 @@ void bezier_into(const double* x, const double* d, int N, double* b) {
 
 std::vector<double> de_boor_control_points(const std::vector<double>& x) {
   const int N = int(x.size()) - 1;
-  if (N < 1) throw Error(kWhat, "a spline needs at least 2 points");
+  util::check_min_size(kWhat, "a spline needs at least", 2, x.size(), "points");
   std::vector<double> d(std::size_t(N + 3)), rhs(std::size_t(std::max(N - 1, 1))), c(rhs.size());
   de_boor_into(x.data(), N, d.data(), rhs.data(), c.data());
   return d;
@@ -114,7 +115,7 @@ CommandedTrajectory::CommandedTrajectory(const JointVector& current, std::vector
                                          const JtasConfig& cfg)
     : nq_(int(current.size())), start_s_(start_s), cfg_(cfg) {
   if (nq_ == 0) throw Error(kWhat, "no joints");
-  if (!(cfg_.rate_hz > 0.0)) throw Error(kWhat, "the server's rate must be positive");
+  util::require(cfg_.rate_hz > 0.0, kWhat, "rate_hz", "> 0", cfg_.rate_hz);
   if (!std::isfinite(start_s)) throw Error(kWhat, "start time is not finite");
   final_ = JointVector(nq_);
   add_group(0, current, std::move(goal));
@@ -124,8 +125,8 @@ CommandedTrajectory::CommandedTrajectory(const Model& model, const JointVector& 
                                          std::array<std::vector<TrajectoryPoint>, kArms> arm_goals, Seconds start_s,
                                          const JtasConfig& cfg)
     : nq_(int(current.size())), start_s_(start_s), cfg_(cfg) {
-  if (nq_ != model.nq()) throw Error(kWhat, "the current position has the wrong size");
-  if (!(cfg_.rate_hz > 0.0)) throw Error(kWhat, "the server's rate must be positive");
+  util::check_size(kWhat, "current position: expected", std::size_t(model.nq()), std::size_t(nq_), "joint angles");
+  util::require(cfg_.rate_hz > 0.0, kWhat, "rate_hz", "> 0", cfg_.rate_hz);
   if (!std::isfinite(start_s)) throw Error(kWhat, "start time is not finite");
   final_ = JointVector(nq_);
   for (int a = 0; a < kArms; ++a) {

@@ -222,5 +222,28 @@ TEST(Learn, RejectsABadConfig) {
   EXPECT_THROW(learn(b, one, 0.5), Error);
 }
 
+// One wording for every check (util/check.hpp): "<field> must be <rule>, got
+// <value>" and "<needs> N <unit>, got M".
+TEST(Learn, ABadConfigIsNamedWithItsValue) {
+  robot::KinematicBackend b(small_model());
+  auto message = [&](const QLearningConfig& cfg, const robot::PoseSet& poses) {
+    try {
+      learn(b, poses, 0.5, cfg);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  QLearningConfig cfg;
+  cfg.alpha = 0.0;
+  EXPECT_EQ(message(cfg, small_poses()), "q-learning: alpha must be in (0, 1], got 0");
+  cfg = {};
+  cfg.advanced_after = -3;  // once named together with moves; now on its own
+  EXPECT_EQ(message(cfg, small_poses()), "q-learning: advanced_after must be >= 0, got -3");
+  robot::PoseSet one;
+  one.poses.push_back(small_poses().poses[0]);
+  EXPECT_EQ(message({}, one), "q-learning: learning needs at least 2 poses, got 1");
+}
+
 }  // namespace
 }  // namespace robodance::learn

@@ -9,6 +9,7 @@
 
 #include "robodance/error.hpp"
 #include "robodance/robot/command.hpp"
+#include "robodance/robot/servo.hpp"
 #include "robot/small_model.hpp"
 
 namespace robodance::robot {
@@ -126,6 +127,28 @@ TEST(TrajectoryFollower, EachArmHasItsOwnGoalStampAndPreemption) {
   EXPECT_EQ(f.v_ff()[0], 0.0);
   const std::vector<double> too_few{0.1};
   EXPECT_THROW(f.start(Arm::left, q0.head(2), to(1.0, 1.0, 1.0), 0.0, cfg.jtas, too_few), Error);
+}
+
+// A config check names the one field at fault, with its value (util/check.hpp);
+// a size check names the size it needs and the size it got.
+TEST(Follower, AConfigOrSizeCheckNamesTheFieldAndTheValue) {
+  auto message = [](auto&& f) {
+    try {
+      f();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  FollowerConfig cfg;
+  cfg.reach_tolerance_rad = -0.5;  // once reported together with three other fields
+  EXPECT_EQ(message([&] { cfg.validate("follower"); }), "follower: reach_tolerance_rad must be >= 0, got -0.5");
+  ServoConfig servo;
+  servo.servo_hz = 0.0;
+  EXPECT_EQ(message([&] { servo.validate("servo"); }), "servo: servo_hz must be > 0, got 0");
+  const Model m = small_model();
+  EXPECT_EQ(message([&] { const TrajectoryFollower f(m, FollowerConfig{}, JointVector::Zero(3)); }),
+            "trajectory follower: start position: expected 4 joint angles, got 3");
 }
 
 TEST(Follower, TheVerdictAndTheChecksEveryPlantShares) {

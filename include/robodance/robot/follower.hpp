@@ -26,7 +26,8 @@
 namespace robodance::robot {
 
 /// What the server does with a move and how the move is judged: one set of
-/// numbers for every plant (and the ROS backend's verdict).
+/// numbers for every simulated plant (the ROS backend, a client of the real
+/// server, keeps its own reach tolerance in RosBackendConfig).
 struct FollowerConfig {
   /// The server's tick rate, its hold after the last point (goal_time_s: how
   /// long the arm has to settle, still under the path tolerance) and the path

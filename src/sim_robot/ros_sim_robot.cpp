@@ -220,12 +220,18 @@ struct RosSimRobot::Impl {
     msg.position.resize(std::size_t(model.nq()));
     msg.velocity.resize(std::size_t(model.nq()));
     auto next = std::chrono::steady_clock::now();
+    // Each step is the servo's interval ending at its scheduled time, on the
+    // ROS clock: after a stall of this thread the steps catch up, each with
+    // the command of its own time, so a stall of the simulator is not taken
+    // for the arm falling behind (a path tolerance abort).
+    const auto steady0 = next;
+    const double ros0 = ros_bridge::ros_now_s();
     for (long step = 0; !quit; ++step) {
       next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(dt));
       std::this_thread::sleep_until(next);
       {
         std::lock_guard<std::mutex> lock(mutex);
-        const double t = ros_bridge::ros_now_s();
+        const double t = ros0 + std::chrono::duration<double>(next - steady0).count();
         follower->update(t);
         const auto servo_step = [&] {
           return law->step(dt, q.data(), qdot.data(), q_next.data(), qdot_next.data(), follower->r().data(),

@@ -101,11 +101,7 @@ void TrajectoryFollower::hold(const JointVector& q) {
 void TrajectoryFollower::hold(Arm arm, const JointVector& q) {
   end_move();
   const int a = int(arm);
-  for (int i = begin_[std::size_t(a)]; i < end_[std::size_t(a)]; ++i) {
-    hold_[i] = q[i];
-    r_[std::size_t(i)] = q[i];
-    v_ff_[std::size_t(i)] = 0.0;
-  }
+  hold_at(a, q.data());
   active_[std::size_t(a)] = aborted_[std::size_t(a)] = false;
   goal_[std::size_t(a)].tick = -2;
   refresh_tolerance(a, false);
@@ -166,9 +162,7 @@ void TrajectoryFollower::update_move(Seconds t) {
       both_.command_at_tick(k, r_.data(), v_ff_.data());
       move_tick_ = k;
       for (int a = 0; a < kArms; ++a)
-        if (aborted_[std::size_t(a)])
-          for (int i = begin_[std::size_t(a)]; i < end_[std::size_t(a)]; ++i)
-            r_[std::size_t(i)] = hold_[i], v_ff_[std::size_t(i)] = 0.0;
+        if (aborted_[std::size_t(a)]) command_hold(a);
     }
   } else if (move_tick_ != kHoldWritten) {
     for (std::size_t i = 0; i < r_.size(); ++i) r_[i] = hold_[Eigen::Index(i)], v_ff_[i] = 0.0;
@@ -209,6 +203,16 @@ void TrajectoryFollower::start(Arm arm, const JointVector& arm_current, std::vec
   refresh_tolerance(a, false);
 }
 
+void TrajectoryFollower::command_hold(int a) {
+  for (int i = begin_[std::size_t(a)]; i < end_[std::size_t(a)]; ++i)
+    r_[std::size_t(i)] = hold_[i], v_ff_[std::size_t(i)] = 0.0;
+}
+
+void TrajectoryFollower::hold_at(int a, const double* q) {
+  for (int i = begin_[std::size_t(a)]; i < end_[std::size_t(a)]; ++i) hold_[i] = q[i];
+  command_hold(a);
+}
+
 void TrajectoryFollower::refresh_tolerance(int a, bool on) {
   const std::size_t u = std::size_t(a);
   if (on == tol_on_[u] && !on) return;
@@ -225,7 +229,7 @@ void TrajectoryFollower::command_arm(int a, long k) {
   else
     g.own.command_at_tick(k, r_.data() + begin_[u], v_ff_.data() + begin_[u]);
   if (aborted_[u])
-    for (int i = begin_[u]; i < end_[u]; ++i) r_[std::size_t(i)] = hold_[i], v_ff_[std::size_t(i)] = 0.0;
+    command_hold(a);
 }
 
 void TrajectoryFollower::update(Seconds t) {
@@ -256,7 +260,7 @@ void TrajectoryFollower::update(Seconds t) {
         g.tick = k;
       }
     } else if (g.tick != kHoldWritten) {
-      for (int i = begin_[u]; i < end_[u]; ++i) r_[std::size_t(i)] = hold_[i], v_ff_[std::size_t(i)] = 0.0;
+      command_hold(a);
       g.tick = kHoldWritten;
     }
     const bool on = started && !aborted_[u] && t <= g.tolerance_end_s;
@@ -280,11 +284,7 @@ bool TrajectoryFollower::check_path(Seconds t, const double* q, std::string& fau
       fault += m.str();
       aborted_[u] = true;
       any = true;
-      for (int j = begin_[u]; j < end_[u]; ++j) {
-        hold_[j] = q[j];
-        r_[std::size_t(j)] = q[j];
-        v_ff_[std::size_t(j)] = 0.0;
-      }
+      hold_at(a, q);
       refresh_tolerance(a, false);
       break;
     }

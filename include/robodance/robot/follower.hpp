@@ -136,6 +136,8 @@ class TrajectoryFollower {
     long tick = -2;                 ///< the tick whose command is in r_ (-2: none)
   };
   void refresh_tolerance(int a, bool on);
+  void command_hold(int a);              ///< arm a commanded to hold_, still
+  void hold_at(int a, const double* q);  ///< arm a holds q (the whole robot's joints) from now
   void update_move(Seconds t);
   void end_move();
   const CommandedTrajectory& traj(const ArmGoal& g) const { return g.shared ? both_ : g.own; }

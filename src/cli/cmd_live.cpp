@@ -1,8 +1,6 @@
 // robodance live: beats of music as it plays (a capture device, a pipe, a
 // file at real speed), tempo changes, and optionally a dance on a backend.
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <ctime>
 #include <iostream>
 #include <memory>
@@ -14,6 +12,7 @@
 #include "robodance/beat/learned.hpp"
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/interrupt.hpp"
 #include "robodance/robot/poses.hpp"
 #include "robodance/version.hpp"
 
@@ -35,27 +34,6 @@ struct LiveOptions {
   bool precompute = false;
   bool list_devices = false;
   std::string method = "default";
-};
-
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop.store(true); }
-
-// Ctrl-C ends the session cleanly (the log gets its end line), not mid-line.
-class StopOnSignal {
- public:
-  StopOnSignal() {
-    g_stop.store(false);
-    old_int_ = std::signal(SIGINT, on_signal);
-    old_term_ = std::signal(SIGTERM, on_signal);
-  }
-  ~StopOnSignal() {
-    std::signal(SIGINT, old_int_);
-    std::signal(SIGTERM, old_term_);
-  }
-
- private:
-  void (*old_int_)(int) = SIG_DFL;
-  void (*old_term_)(int) = SIG_DFL;
 };
 
 audio::LiveInputOptions input_options(const LiveOptions& o) {
@@ -144,12 +122,12 @@ void run_live(const LiveOptions& o) {
             << (o.dance ? ", dancing on " + o.backend : std::string()) << "\n";
   input->set_warning_handler([&](const std::string& w) { session.warn(w); });
 
-  StopOnSignal signals;
+  util::InterruptScope signals;  // Ctrl-C ends the session cleanly (the log gets its end line), not mid-line
   const std::clock_t cpu0 = std::clock();
   const auto wall0 = std::chrono::steady_clock::now();
   std::string failure;
   try {
-    for (auto block = input->next(); !block.empty() && !g_stop.load(); block = input->next()) {
+    for (auto block = input->next(); !block.empty() && !util::interrupted(); block = input->next()) {
       session.push(block);
       stream_clock.pushed(session.time_s());
     }

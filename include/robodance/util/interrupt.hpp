@@ -1,9 +1,10 @@
 /// \file interrupt.hpp
-/// Ctrl-C (SIGINT) and SIGTERM during a long job that writes a file (a video
-/// render): the handler only sets a flag; the job looks at it between steps
-/// and unwinds with an Error, so its temp file is removed and the old output
-/// stays as it was (util/atomic_file.hpp). Outside a scope the signals keep
-/// their usual effect (the process ends at once).
+/// Ctrl-C (SIGINT) and SIGTERM during a long job: the handler only sets a
+/// flag, and the job looks at it between steps. A render unwinds with an
+/// Error, so its temp file is removed and the old output stays as it was
+/// (util/atomic_file.hpp); a live session stops reading and ends its log
+/// cleanly. Outside a scope the signals keep their usual effect (the process
+/// ends at once).
 #pragma once
 #include <string>
 

@@ -22,8 +22,9 @@ PACKAGES=(
   # live audio input; jackd2 (its dummy driver and jack_metro) is the capture
   # device the live tests unplug (tests/support/jack_device.hpp)
   portaudio19-dev jackd2
-  # tests and benchmarks
-  libgtest-dev libgmock-dev libbenchmark-dev
+  # tests and benchmarks; clang-14 with its sanitizer runtimes builds the fuzz
+  # harnesses (libFuzzer) and the ThreadSanitizer preset
+  libgtest-dev libgmock-dev libbenchmark-dev clang-14 libclang-rt-14-dev
   # reference tools for the benchmarks and fixtures (aubio, mir_eval, sox)
   aubio-tools python3-mir-eval python3-numpy sox
 )

@@ -1,7 +1,8 @@
-// Frames per second of the headless renderer (OSMesa, llvmpipe) and of the
-// whole video pipeline (render + read back + x264 through ffmpeg), per size,
-// for Baxter drawn from its meshes and from its capsules (the fallback).
-//   robodance_bench_render [seconds_of_video]
+// Frames per second of the headless renderer and of the whole video pipeline
+// (render + read back + x264 through ffmpeg), per size, for Baxter drawn from
+// its meshes and from its capsules (the fallback), through one OpenGL (a
+// process renders through one only: run it once per library).
+//   robodance_bench_render [seconds_of_video] [auto|egl|osmesa]
 // render_fps: draw_scene + read_rgb alone; frames_per_s: the whole pipeline.
 #include <sys/resource.h>
 
@@ -27,7 +28,9 @@ double cpu_s() {
 
 int main(int argc, char** argv) {
   const double seconds = argc > 1 ? std::atof(argv[1]) : 4.0;
+  const dance::GlApi gl = dance::parse_gl_api(argc > 2 ? argv[2] : "auto", "OpenGL");
   const robot::PoseSet poses = robot::baxter_poses();
+  bool named = false;
   std::printf("%-9s %-10s %8s %10s %11s %14s %12s %11s\n", "looks", "size", "frames", "wall_s", "render_fps",
               "render_cpu_ms", "frames_per_s", "x_realtime");
   for (const bool meshes : {true, false}) {
@@ -53,8 +56,13 @@ int main(int argc, char** argv) {
       dance::VideoConfig cfg;
       cfg.width = w;
       cfg.height = h;
+      cfg.gl = gl;
       // The renderer alone: the same frames, no overlays, no encoder.
-      render::Offscreen off(sim.mj_model(), w, h);
+      render::Offscreen off(sim.mj_model(), w, h, gl);
+      if (!named) {
+        std::printf("# OpenGL: %s (%s)\n", dance::to_string(off.gl().api()).c_str(), off.gl().renderer().c_str());
+        named = true;
+      }
       const render::CameraPose cam = render::clip_camera(sim, clip, double(w) / h);
       const long n = std::lround(seconds * cfg.fps);
       std::vector<double> qpos;

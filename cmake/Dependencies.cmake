@@ -1,6 +1,6 @@
 # Every third-party dependency, all Debian 12 packages (scripts/setup.sh installs them).
 find_package(PkgConfig REQUIRED)
-include(MuJoCo)  # optional physics backend and video: ROBODANCE_HAVE_MUJOCO, ROBODANCE_HAVE_OSMESA
+include(MuJoCo)  # optional physics backend and video: ROBODANCE_HAVE_MUJOCO, ROBODANCE_HAVE_VIDEO
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)

@@ -1,7 +1,7 @@
 # MuJoCo (Debian 12: libmujoco-dev 2.2.2) and a headless OpenGL for its
-# renderer (OSMesa from libosmesa6-dev), both optional. Defines:
+# renderer (EGL or OSMesa, opened at run time), both optional. Defines:
 #   ROBODANCE_HAVE_MUJOCO  - the physics backend can be built (target robodance::mujoco)
-#   ROBODANCE_HAVE_OSMESA  - the video renderer can be built (target PkgConfig::OSMESA)
+#   ROBODANCE_HAVE_VIDEO   - the video renderer can be built (ROBODANCE_GL_INCLUDE_DIRS)
 #
 # Debian's mujocoConfig.cmake defines mujoco::mujoco but lists
 # /usr/include/libqhull_r/ (from libqhull-dev, not a dependency) in its include
@@ -37,9 +37,16 @@ else()
   message(STATUS "MuJoCo not found (apt install libmujoco-dev): no mujoco backend, no video")
 endif()
 
-pkg_check_modules(OSMESA QUIET IMPORTED_TARGET osmesa)
-if(OSMESA_FOUND AND ROBODANCE_HAVE_MUJOCO)
-  set(ROBODANCE_HAVE_OSMESA ON)
+# The renderer opens libEGL or libOSMesa at run time (src/render/gl_context.hpp
+# says why neither is linked): the build needs their headers only.
+find_path(ROBODANCE_EGL_INCLUDE EGL/egl.h)
+find_path(ROBODANCE_OSMESA_INCLUDE GL/osmesa.h)
+if(ROBODANCE_HAVE_MUJOCO AND ROBODANCE_EGL_INCLUDE AND ROBODANCE_OSMESA_INCLUDE)
+  set(ROBODANCE_HAVE_VIDEO ON)
+  set(ROBODANCE_GL_INCLUDE_DIRS ${ROBODANCE_EGL_INCLUDE} ${ROBODANCE_OSMESA_INCLUDE})
 else()
-  set(ROBODANCE_HAVE_OSMESA OFF)
+  set(ROBODANCE_HAVE_VIDEO OFF)
+  if(ROBODANCE_HAVE_MUJOCO)
+    message(STATUS "EGL or OSMesa headers not found (apt install libegl-dev libosmesa6-dev): no video")
+  endif()
 endif()

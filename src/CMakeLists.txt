@@ -60,8 +60,9 @@ set(ROBODANCE_CORE_LAYERS ${ROBODANCE_LAYERS})
 
 if(ROBODANCE_HAVE_MUJOCO)
   robodance_layer(robot_mujoco DEPS robodance_robot robodance::mujoco)
-  if(ROBODANCE_HAVE_OSMESA)
-    robodance_layer(render DEPS robodance_dance robodance_robot_mujoco PRIVATE_DEPS PkgConfig::OSMESA PkgConfig::CAIRO)
+  if(ROBODANCE_HAVE_VIDEO)
+    robodance_layer(render DEPS robodance_dance robodance_robot_mujoco PRIVATE_DEPS ${CMAKE_DL_LIBS} PkgConfig::CAIRO)
+    target_include_directories(robodance_render PRIVATE ${ROBODANCE_GL_INCLUDE_DIRS})
   endif()
 endif()
 

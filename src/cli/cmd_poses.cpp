@@ -15,7 +15,7 @@
 namespace robodance::cli {
 
 void register_pose_command(CLI::App& app) {
-  static std::string file, sheet;
+  static std::string file, sheet, gl = "auto";
   static RobotOptions robot_opts;
   auto* p = app.add_subcommand("poses",
                                "List and check a pose file (default: the shipped 21 Baxter poses): joint count, limits, "
@@ -23,6 +23,7 @@ void register_pose_command(CLI::App& app) {
   p->add_option("FILE", file, "Pose file (name: 14 angles in radians a line)");
   add_robot_options(p, robot_opts);
   p->add_option("--sheet", sheet, "Also draw every pose in a grid with its name to this PNG");
+  add_gl_option(p, gl);
   p->callback([] {
     const robot::Model model = make_model(robot_opts);
     if (file.empty() && !robot_opts.urdf.empty()) throw Error(robot_opts.urdf, "a robot from a URDF needs a pose file");
@@ -59,7 +60,7 @@ void register_pose_command(CLI::App& app) {
     out << free_paths << "/" << total << " transitions have a collision-free path; fit in 4 beats:";
     for (int k = 0; k < 3; ++k) out << " " << fits[k] << " at " << tempi[k] << " BPM" << (k < 2 ? "," : "\n");
     emit("", out.str());
-    if (!sheet.empty()) render_sheet(set, sheet);
+    if (!sheet.empty()) render_sheet(set, sheet, gl);
   });
 }
 

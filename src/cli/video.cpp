@@ -54,6 +54,7 @@ void render_clip(robot::MujocoBackend& sim, dance::MotionClip clip, const std::s
   cfg.width = w;
   cfg.height = h;
   cfg.title = title;
+  cfg.gl = dance::parse_gl_api(o.gl);
   if (!o.video.empty()) {
     Progress progress("rendering", 100);
     dance::render_video(sim, clip, audio_path, o.video, cfg,
@@ -73,6 +74,15 @@ void add_video_options(CLI::App* cmd, VideoOptions& o) {
   cmd->add_option("--poster", o.poster, "Render one frame of the dance to this PNG");
   cmd->add_option("--poster-time", o.poster_s, "Time of the poster frame [s] (default: the middle)");
   cmd->add_option("--size", o.size, "Video size WxH")->capture_default_str();
+  add_gl_option(cmd, o.gl);
+}
+
+void add_gl_option(CLI::App* cmd, std::string& gl) {
+  cmd->add_option("--gl", gl,
+                  "Headless OpenGL for the pictures: egl (a GPU if there is one), osmesa (software), or auto "
+                  "(MUJOCO_GL if set, else egl, then osmesa)")
+      ->check(CLI::IsMember({"auto", "egl", "osmesa"}))
+      ->capture_default_str();
 }
 
 void render_dance(const dance::Choreography& dance, robot::Backend& backend, const robot::PoseSet& poses,
@@ -97,12 +107,14 @@ void render_dance(const dance::Choreography& dance, robot::Backend& backend, con
 #endif
 }
 
-void render_sheet(const robot::PoseSet& poses, const std::string& png_path) {
+void render_sheet(const robot::PoseSet& poses, const std::string& png_path, const std::string& gl) {
 #ifdef ROBODANCE_HAVE_MUJOCO
   robot::MujocoBackend sim(robot::baxter());
-  dance::render_pose_sheet(sim, poses, png_path);
+  dance::PoseSheetConfig cfg;
+  cfg.gl = dance::parse_gl_api(gl);
+  dance::render_pose_sheet(sim, poses, png_path, cfg);
 #else
-  (void)poses;
+  (void)poses, (void)gl;
   no_renderer(png_path);
 #endif
 }
@@ -131,6 +143,7 @@ void register_render_command(CLI::App& app) {
   r->add_option("-o,--output", o.video, "MP4 to write")->required();
   r->add_option("--poster", o.poster, "Also render one frame to this PNG");
   r->add_option("--size", o.size, "Video size WxH")->capture_default_str();
+  add_gl_option(r, o.gl);
   r->callback([] {
     if (is_session_log(json)) {
       const dance::LiveLog log = dance::read_live_log(json);

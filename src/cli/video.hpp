@@ -14,9 +14,13 @@ struct VideoOptions {
   std::string poster;             ///< PNG of one frame (may be empty)
   std::string size = "1280x720";  ///< WxH
   double poster_s = -1.0;         ///< time of the poster frame; < 0: the middle of the dance
+  std::string gl = "auto";        ///< auto, egl or osmesa (dance::GlApi)
 };
 
-/// Adds --video, --poster, --size to a subcommand.
+/// Adds --gl (which headless OpenGL renders: auto, egl, osmesa) to a subcommand.
+void add_gl_option(CLI::App* cmd, std::string& gl);
+
+/// Adds --video, --poster, --size, --gl to a subcommand.
 void add_video_options(CLI::App* cmd, VideoOptions& o);
 
 /// Renders what `backend` did in `dance` (its recorded trace) with the music of
@@ -26,7 +30,7 @@ void render_dance(const dance::Choreography& dance, robot::Backend& backend, con
                   const beat::Beats* beats = nullptr);
 
 /// All poses in a grid with their names.
-void render_sheet(const robot::PoseSet& poses, const std::string& png_path);
+void render_sheet(const robot::PoseSet& poses, const std::string& png_path, const std::string& gl = "auto");
 
 void register_render_command(CLI::App& app);
 

@@ -1,6 +1,6 @@
 #include "offscreen.hpp"
 
-#include <GL/osmesa.h>
+#include <GL/gl.h>
 
 #include <algorithm>
 #include <cmath>
@@ -16,7 +16,7 @@ const char* const kWhat = "video";
 
 }  // namespace
 
-Offscreen::Offscreen(const mjModel* m, int width, int height) : width_(width), height_(height) {
+Offscreen::Offscreen(const mjModel* m, int width, int height, dance::GlApi gl) : width_(width), height_(height) {
   if (width < 16 || height < 16 || width > 8192 || height > 8192)
     throw Error(kWhat, "frame size " + std::to_string(width) + "x" + std::to_string(height) + " is outside 16..8192");
   m_.reset(mj_copyModel(nullptr, m));
@@ -25,28 +25,17 @@ Offscreen::Offscreen(const mjModel* m, int width, int height) : width_(width), h
   m_->vis.global.offheight = height;
   d_.reset(mj_makeData(m_.get()));
 
-  // OSMesa renders into a buffer of ours; MuJoCo draws into its own
-  // framebuffer object, so this one only has to exist.
-  OSMesaContext ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
-  if (!ctx) throw Error(kWhat, "no OpenGL: OSMesa cannot create a context (is libosmesa6 installed?)");
-  gl_ = ctx;
-  gl_buffer_.assign(std::size_t(64) * 64 * 4, 0);
-  if (!OSMesaMakeCurrent(ctx, gl_buffer_.data(), GL_UNSIGNED_BYTE, 64, 64)) {
-    OSMesaDestroyContext(ctx);
-    gl_ = nullptr;
-    throw Error(kWhat, "no OpenGL: OSMesa cannot make its context current");
-  }
+  gl_ = GlContext::make(gl);
   // mjr_makeContext ends the process (mju_error) when OpenGL lacks what it
   // needs: check first, so that becomes an Error.
-  const char* version = reinterpret_cast<const char*>(glGetString(GL_VERSION));
-  const char* ext = reinterpret_cast<const char*>(glGetString(GL_EXTENSIONS));
+  using GetString = const GLubyte* (*)(GLenum);
+  const auto get_string = reinterpret_cast<GetString>(gl_->proc("glGetString"));
+  const char* version = get_string ? reinterpret_cast<const char*>(get_string(GL_VERSION)) : nullptr;
+  const char* ext = get_string ? reinterpret_cast<const char*>(get_string(GL_EXTENSIONS)) : nullptr;
   const double v = version ? std::atof(version) : 0.0;
-  if (v < 1.5 || !ext || (v < 3.0 && !std::strstr(ext, "GL_ARB_framebuffer_object"))) {
-    OSMesaDestroyContext(ctx);
-    gl_ = nullptr;
+  if (v < 1.5 || (v < 3.0 && (!ext || !std::strstr(ext, "GL_ARB_framebuffer_object"))))
     throw Error(kWhat, std::string("no usable OpenGL (version ") + (version ? version : "none") +
                            ", MuJoCo needs 1.5 with framebuffer objects)");
-  }
 
   mjv_defaultScene(&scn_);
   mjv_defaultOption(&opt_);
@@ -61,8 +50,6 @@ Offscreen::Offscreen(const mjModel* m, int width, int height) : width_(width), h
   if (con_.currentBuffer != mjFB_OFFSCREEN || con_.offWidth < width || con_.offHeight < height) {
     mjr_freeContext(&con_);
     mjv_freeScene(&scn_);
-    OSMesaDestroyContext(ctx);
-    gl_ = nullptr;
     made_ = false;
     throw Error(kWhat, "no OpenGL offscreen framebuffer of " + std::to_string(width) + "x" + std::to_string(height));
   }
@@ -75,13 +62,18 @@ Offscreen::Offscreen(const mjModel* m, int width, int height) : width_(width), h
 
 Offscreen::~Offscreen() {
   if (made_) {
+    // MuJoCo frees the objects of the current context: ours, if it still can be.
+    try {
+      gl_->make_current();
+    } catch (const Error&) {
+    }
     mjr_freeContext(&con_);
     mjv_freeScene(&scn_);
   }
-  if (gl_) OSMesaDestroyContext(static_cast<OSMesaContext>(gl_));
 }
 
 void Offscreen::draw_scene(const std::vector<double>& qpos, const CameraPose& pose) {
+  gl_->make_current();  // another Offscreen may have taken the thread's context
   const int n = std::min<int>(int(qpos.size()), m_->nq);
   for (int i = 0; i < n; ++i) d_->qpos[i] = qpos[std::size_t(i)];
   mj_fwdPosition(m_.get(), d_.get());
@@ -98,16 +90,19 @@ void Offscreen::draw_scene(const std::vector<double>& qpos, const CameraPose& po
 }
 
 void Offscreen::text(const std::string& left, const std::string& right, int gridpos, bool big) {
+  gl_->make_current();
   const mjrRect viewport{0, 0, width_, height_};
   mjr_overlay(big ? mjFONT_BIG : mjFONT_NORMAL, gridpos, viewport, left.c_str(), right.empty() ? nullptr : right.c_str(),
               &con_);
 }
 
 void Offscreen::box(int x, int y, int w, int h, float r, float g, float b, float a) {
+  gl_->make_current();
   mjr_rectangle(mjrRect{x, y, w, h}, r, g, b, a);
 }
 
 void Offscreen::read_rgb(std::vector<unsigned char>& rgb) {
+  gl_->make_current();
   const std::size_t row = std::size_t(width_) * 3;
   flip_.resize(row * std::size_t(height_));
   rgb.resize(flip_.size());

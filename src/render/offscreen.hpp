@@ -1,5 +1,5 @@
-// Headless MuJoCo rendering: an OSMesa context (Mesa's software rasteriser,
-// no display needed), MuJoCo's offscreen framebuffer, a camera that frames
+// Headless MuJoCo rendering: an OpenGL context without a display (EGL or
+// OSMesa, gl_context.hpp), MuJoCo's offscreen framebuffer, a camera that frames
 // the whole robot, and 2-D overlays (text, boxes) drawn with mjr_* calls.
 #pragma once
 #include <mujoco/mujoco.h>
@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "gl_context.hpp"
 #include "robodance/robot/model.hpp"
 #include "robodance/robot_mujoco/mujoco_backend.hpp"
 #include "robodance/robot_mujoco/mujoco_model.hpp"
@@ -32,9 +33,9 @@ CameraPose framing_camera(const robot::MujocoBackend& sim, const std::vector<rob
 
 class Offscreen {
  public:
-  /// Own copy of `m` (its offscreen buffer sized to width x height).
-  /// Throws Error("video: no OpenGL ...") when no context can be made.
-  Offscreen(const mjModel* m, int width, int height);
+  /// Own copy of `m` (its offscreen buffer sized to width x height), drawn
+  /// through `gl`. Throws Error("video: no OpenGL ...") when no context can be made.
+  Offscreen(const mjModel* m, int width, int height, dance::GlApi gl = dance::GlApi::automatic);
   ~Offscreen();
   Offscreen(const Offscreen&) = delete;
   Offscreen& operator=(const Offscreen&) = delete;
@@ -42,6 +43,7 @@ class Offscreen {
   int width() const { return width_; }
   int height() const { return height_; }
   const mjModel* model() const { return m_.get(); }
+  const GlContext& gl() const { return *gl_; }
   /// What draw_scene shows: geom groups (mjvOption::geomgroup, see the k*Group
   /// constants of mujoco_model.hpp) and the scene's flags (mjRND_SHADOW, ...).
   mjvOption& options() { return opt_; }
@@ -59,8 +61,7 @@ class Offscreen {
   int width_, height_;
   robot::MjModelPtr m_;
   robot::MjDataPtr d_;
-  void* gl_ = nullptr;                 ///< OSMesaContext
-  std::vector<unsigned char> gl_buffer_;
+  std::unique_ptr<GlContext> gl_;
   std::vector<unsigned char> flip_;
   mjvScene scn_;
   mjvOption opt_;

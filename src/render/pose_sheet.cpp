@@ -21,7 +21,7 @@ void render_pose_sheet(const robot::MujocoBackend& sim, const robot::PoseSet& po
   render::RgbImage sheet{cols * tw, title_h + rows * (th + label_h), {}};
   sheet.rgb.assign(std::size_t(sheet.width) * std::size_t(sheet.height) * 3, 255);
 
-  render::Offscreen off(sim.mj_model(), tw, th);
+  render::Offscreen off(sim.mj_model(), tw, th, cfg.gl);
   std::vector<robot::JointVector> qs;
   for (const robot::Pose& p : poses.poses) qs.push_back(p.q);
   const render::CameraPose cam = render::framing_camera(sim, qs, double(tw) / th);

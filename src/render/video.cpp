@@ -180,7 +180,7 @@ void render_video(const robot::MujocoBackend& sim, const MotionClip& clip, const
   // Ctrl-C from here on unwinds (the temp file goes, the old video stays).
   util::InterruptScope interrupt;
   util::AtomicFile out(mp4_path);  // an unwritable target fails here, before any work
-  render::Offscreen off(sim.mj_model(), cfg.width, cfg.height);
+  render::Offscreen off(sim.mj_model(), cfg.width, cfg.height, cfg.gl);
   render::FrameContext fc{&sim, &clip, &cfg, render::clip_camera(sim, clip, double(cfg.width) / cfg.height), {}};
 
   std::vector<std::string> args{"-hide_banner", "-loglevel", "error", "-nostdin", "-y",
@@ -215,7 +215,7 @@ void render_poster(const robot::MujocoBackend& sim, const MotionClip& clip, Seco
   render::check_config(cfg);
   if (clip.motion.empty()) throw Error(render::kWhat, "the clip has no recorded motion");
   util::AtomicFile probe(png_path);  // fail on an unwritable target before rendering
-  render::Offscreen off(sim.mj_model(), cfg.width, cfg.height);
+  render::Offscreen off(sim.mj_model(), cfg.width, cfg.height, cfg.gl);
   render::FrameContext fc{&sim, &clip, &cfg, render::clip_camera(sim, clip, double(cfg.width) / cfg.height), {}};
   render::RgbImage img{cfg.width, cfg.height, {}};
   render::draw_frame(off, fc, t_s, img.rgb);

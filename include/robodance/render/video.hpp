@@ -1,6 +1,6 @@
 /// \file video.hpp
 /// The dance as a video: the robot's simulated motion (MuJoCo, rendered
-/// headless through OSMesa on Mesa's software rasteriser), lit, from a fixed
+/// headless through EGL or OSMesa: GlApi below), lit, from a fixed
 /// camera that frames the whole robot, with the music, a flash on every beat,
 /// the tempo, bar and beat, the pose now and the next one, and along the
 /// bottom a strip with the music's envelope, the beats and a moving playhead
@@ -30,6 +30,16 @@
 
 namespace robodance::dance {
 
+/// The headless OpenGL that draws the frames: EGL (a GPU where there is one,
+/// else Mesa's llvmpipe) or OSMesa (Mesa's software rasteriser). automatic:
+/// the one this process already uses, else MUJOCO_GL=egl|osmesa if set (the
+/// MuJoCo convention), else EGL, then OSMesa. A process renders through one
+/// only: MuJoCo loads its OpenGL functions once.
+enum class GlApi { automatic, egl, osmesa };
+/// "auto", "egl" or "osmesa"; anything else throws Error naming `what`.
+GlApi parse_gl_api(const std::string& name, const std::string& what = "--gl");
+std::string to_string(GlApi api);
+
 struct VideoConfig {
   int width = 1280;                 ///< [px], even (H.264 4:2:0)
   int height = 720;                 ///< [px], even
@@ -43,6 +53,7 @@ struct VideoConfig {
   Seconds strip_window_s = 8.0;     ///< the strip's scrolling window [s]; <= 0: the whole track
   std::string title;                ///< shown with the captions (e.g. the song's name)
   std::string ffmpeg = "ffmpeg";    ///< program to run (looked up in PATH)
+  GlApi gl = GlApi::automatic;      ///< which OpenGL draws the frames
 };
 
 /// The choreography danced again on `sim` (physics), recorded at `record_hz`:
@@ -70,6 +81,7 @@ struct PoseSheetConfig {
   int tile_height = 300;
   int columns = 0;                  ///< 0: about square
   std::string title;                ///< above the grid (empty: "N poses")
+  GlApi gl = GlApi::automatic;      ///< which OpenGL draws the tiles
 };
 
 /// Every pose of `poses` in a grid, each tile rendered from the same camera

@@ -42,7 +42,7 @@ struct DanceOptions {
   std::string poses_file;
   std::string backend = "kinematic";
   RobotOptions robot;
-  std::string q_file;
+  std::string q_file, save_q;
   std::string out, trajectory, policy = "varied";
   VideoOptions video;
   bool play = false;
@@ -84,7 +84,7 @@ learn::LearningResult run_learning(robot::Backend& backend, const robot::PoseSet
     std::fprintf(stderr, "robodance: learning %d moves on the %s backend in real time\n", cfg.moves,
                  backend.name().c_str());
     return learn::learn(backend, poses, track.beat_period_s, cfg, [&](int done, int total) {
-      if (done % 10 != 0 && done != total) return;
+      if (done != 1 && done % 10 != 0 && done != total) return;  // the first at once: it is working
       const double spent = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::fprintf(stderr, "robodance: learning on the robot: %d/%d moves, %.0f min left\n", done, total,
                    spent / done * (total - done) / 60.0);
@@ -127,6 +127,17 @@ std::string summary(const learn::LearningResult& r, const Track& t) {
   return buf;
 }
 
+// Where an interrupted learning on the robot keeps its table when no
+// --save-q was given: beside the choreography, dance.json -> dance.q.json.
+std::string learned_table_path(const std::string& out) {
+  std::filesystem::path p(out);
+  if (p.extension() == ".json") p.replace_extension();
+  return p.string() + ".q.json";
+}
+
+// 128 + SIGINT, the shell's status for a program ended by Ctrl-C.
+constexpr int kInterruptedStatus = 130;
+
 void run_learn(const LearnOptions& o) {
   auto backend = make_backend(o.backend, make_model(o.robot));
   const robot::PoseSet poses = poses_for(backend->model(), o.poses_file, o.robot);
@@ -139,6 +150,11 @@ void run_learn(const LearnOptions& o) {
                                "Q-learning on " + std::filesystem::path(o.file).filename().string());
   if (!o.curve_csv.empty()) dance::write_learning_curve_csv(r, o.curve_csv);
   std::cout << summary(r, track);
+  if (r.interrupted) {
+    std::fprintf(stderr, "robodance: learning interrupted (Ctrl-C) after %zu of %d moves: %s holds the table learned so far\n",
+                 r.rewards.size(), o.q.moves, o.out.c_str());
+    throw ExitStatus{kInterruptedStatus};
+  }
 }
 
 #ifdef ROBODANCE_HAVE_ROS
@@ -212,6 +228,17 @@ void run_dance(const DanceOptions& o) {
     const auto r = run_learning(*learner, poses, track, o.q);
     std::cerr << summary(r, track);
     table = r.table;
+    if (r.interrupted) {
+      // Most of an hour of the robot's time is not thrown away: the table so
+      // far is kept, and the dance is not started.
+      const std::string kept = !o.save_q.empty() ? o.save_q : learned_table_path(o.out);
+      learn::save_qtable(table, kept);
+      std::fprintf(stderr, "robodance: learning interrupted (Ctrl-C) after %zu of %d moves: %s holds the table "
+                           "learned so far (dance with --q %s); no dance\n",
+                   r.rewards.size(), o.q.moves, kept.c_str(), kept.c_str());
+      throw ExitStatus{kInterruptedStatus};
+    }
+    if (!o.save_q.empty()) learn::save_qtable(table, o.save_q);
   } else {
     table = learn::load_qtable(o.q_file, poses);
   }
@@ -255,6 +282,9 @@ void register_robot_commands(CLI::App& app) {
   add_robot_options(c, d.robot);
   add_learning(c, d.q);
   c->add_option("--q", d.q_file, "Q table from 'robodance learn' (.json or .csv)");
+  c->add_option("--save-q", d.save_q,
+                "Also write the Q table learned first (.json or .csv); where an interrupted --learn-on-robot keeps "
+                "its table (default: OUTPUT with .q.json)");
   c->add_option("-o,--output", d.out, "Choreography JSON to write")->required();
   c->add_option("--trajectory", d.trajectory, "Joint trajectory CSV at 100 Hz (time and the 14 joint angles)");
   c->add_option("--policy", d.policy,

@@ -134,7 +134,11 @@ LearningResult learn(robot::Backend& backend, const robot::PoseSet& poses, Secon
   Seconds t_deadline = 0.0;   // the backend's clock after the last executed move
   double window_sum = 0.0;
 
-  for (int m = 0; m < cfg.moves; ++m) {
+  for (int m = 0; m < cfg.moves && !out.interrupted; ++m) {
+    if (backend.interrupted()) {
+      out.interrupted = true;
+      break;
+    }
     const double p = m < cfg.advanced_after ? cfg.p_greedy_explore : cfg.p_greedy_advanced;
     const int a = select_action(out.table, s, p, rng);
     Outcome outcome = Outcome::refused;
@@ -147,6 +151,12 @@ LearningResult learn(robot::Backend& backend, const robot::PoseSet& poses, Secon
       try {
         played.emplace(play_move(backend, from, target, stamp, window, cfg.command, paths));
       } catch (const Error&) {
+        // The user's stop fails the move under way: it is not learned from,
+        // the moves before it are kept.
+        if (backend.interrupted()) {
+          out.interrupted = true;
+          break;
+        }
         if (!at_pose || retried) throw;
         // The arms were not at rest on the pose when the move was due: take it
         // from where they are at the deadline instead (same action).
@@ -175,6 +185,7 @@ LearningResult learn(robot::Backend& backend, const robot::PoseSet& poses, Secon
       }
       break;
     }
+    if (out.interrupted) break;
     const double r = reward_of(outcome);
     q_update(out.table, s, a, r, s_next, cfg.alpha, cfg.gamma);
     out.table.record(s, a, r);
@@ -198,6 +209,7 @@ LearningResult learn(robot::Backend& backend, const robot::PoseSet& poses, Secon
     s = s_next;
     if (progress) progress(m + 1, cfg.moves);
   }
+  if (out.interrupted) params["moves"] = double(out.rewards.size());
   return out;
 }
 

@@ -370,6 +370,8 @@ const RosBackendConfig& RosBackend::config() const { return impl_->cfg; }
 Seconds RosBackend::clock_s() const { return impl_->clock(); }
 Seconds RosBackend::settle_s() const { return impl_->settle(); }
 
+bool RosBackend::interrupted() const { return impl_->cfg.handle_sigint && ros_bridge::sigint_requested(); }
+
 void RosBackend::set_clock(std::function<Seconds()> track_time_s) {
   Impl& m = *impl_;
   m.track_clock = std::move(track_time_s);

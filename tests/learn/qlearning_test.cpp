@@ -108,6 +108,58 @@ TEST(Learn, TheSameSeedGivesTheSameTable) {
   EXPECT_NE(learn_small(kBeat180, cfg).actions, a.actions);
 }
 
+// The kinematic backend, until its `fail_at`-th move: that one fails the way
+// the ROS backend fails a move on Ctrl-C (or on a fault, when not `stopped`).
+class FailingBackend final : public robot::Backend {
+ public:
+  FailingBackend(int fail_at, bool stopped) : sim_(small_model()), fail_at_(fail_at), stopped_(stopped) {}
+  std::string name() const override { return "failing"; }
+  const robot::Model& model() const override { return sim_.model(); }
+  robot::JointVector observe() override { return sim_.observe(); }
+  void go_to(const robot::JointVector& q) override { sim_.go_to(q); }
+  robot::MoveResult execute(const robot::MoveCommand& cmd) override {
+    if (++moves_ >= fail_at_) {  // and every move after it: a fault stays
+      failed_ = true;
+      throw Error("failing backend", stopped_ ? "interrupted (SIGINT)" : "the robot stopped reporting");
+    }
+    return sim_.execute(cmd);
+  }
+  void stop() override {}
+  void set_recording(double hz) override { sim_.set_recording(hz); }
+  bool interrupted() const override { return failed_ && stopped_; }
+
+ private:
+  robot::KinematicBackend sim_;
+  int fail_at_, moves_ = 0;
+  bool stopped_, failed_ = false;
+};
+
+TEST(Learn, AnInterruptedRunKeepsTheMovesBeforeIt) {
+  // Interrupted during its 41st executed move, the run is the moves before
+  // it of the same run (same seed): 40, and any refused (never executed).
+  QLearningConfig cfg;
+  cfg.moves = 300;
+  FailingBackend b(41, true);
+  const LearningResult r = learn(b, small_poses(), kBeat180, cfg);
+  ASSERT_GE(r.rewards.size(), 40u);
+  ASSERT_LT(r.rewards.size(), 300u);
+  cfg.moves = int(r.rewards.size());
+  const LearningResult first40 = learn_small(kBeat180, cfg);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_FALSE(first40.interrupted);
+  EXPECT_EQ(r.actions, first40.actions);
+  EXPECT_EQ(r.rewards, first40.rewards);
+  EXPECT_EQ(r.table.values(), first40.table.values());
+  EXPECT_EQ(r.table.params().at("moves"), double(r.rewards.size()));
+}
+
+TEST(Learn, AFaultThatIsNotAnInterruptionStillEndsTheRunWithItsError) {
+  QLearningConfig cfg;
+  cfg.moves = 300;
+  FailingBackend b(41, false);
+  EXPECT_THROW(learn(b, small_poses(), kBeat180, cfg), Error);
+}
+
 TEST(Learn, PrefetchedPathChecksGiveTheSameLearning) {
   // The prefetch thread fills the memo with the same answers the learner
   // would compute itself: the same table, move for move, on Baxter's 21 poses.

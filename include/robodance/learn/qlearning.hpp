@@ -93,6 +93,7 @@ struct LearningResult {
   std::vector<TransitionStats> transitions;   ///< n x n, [s * n + a]
   int refused_moves = 0;                      ///< refused by the safety gate
   int unsettled_moves = 0;                    ///< started from the measured joints (see "Settling")
+  bool interrupted = false;                   ///< the backend was interrupted: rewards.size() moves were learned
   double mean_reward() const;
   const TransitionStats& stats(int s, int a) const { return transitions[std::size_t(s * table.size() + a)]; }
 };
@@ -102,7 +103,9 @@ using Progress = std::function<void(int done, int total)>;
 /// Learns the poses on `backend` for a track whose beat period is
 /// beat_period_s [s]. Places the arms at cfg.start_pose first (go_to).
 /// Throws Error for a bad config, fewer than 2 poses or poses that do not fit
-/// the backend's model; a backend error (e.g. a robot fault) propagates.
+/// the backend's model; a backend error (e.g. a robot fault) propagates,
+/// except when the backend was interrupted (Backend::interrupted): then the
+/// result holds the moves completed before it, `interrupted` set.
 /// `memo` (nullable) remembers path checks across calls for the same model.
 LearningResult learn(robot::Backend& backend, const robot::PoseSet& poses, Seconds beat_period_s,
                      const QLearningConfig& cfg = {}, const Progress& progress = {}, robot::PathMemo* memo = nullptr);

@@ -82,6 +82,10 @@ class Backend {
   /// The part of each move's duration the backend cannot give the arms (a
   /// real robot's latency and settling, RosBackend); 0 for a simulator.
   virtual Seconds settle_s() const { return 0.0; }
+  /// Whether the user asked the backend to stop (Ctrl-C on the real robot,
+  /// which then stops the arms and fails the move under way): a long run
+  /// on it ends there and keeps what it has, rather than losing it.
+  virtual bool interrupted() const { return false; }
   /// Ties the clock of a real-time backend to `clock_s` (the music's, so a
   /// move stamped at a track time starts when that time is heard). A
   /// simulator has no clock to tie: Error.

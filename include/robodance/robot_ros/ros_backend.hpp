@@ -155,6 +155,7 @@ class RosBackend final : public Backend {
   /// the part of each move's duration the goal may not use (see step 2).
   Seconds settle_s() const override;
   bool real_time() const override { return true; }
+  bool interrupted() const override;
   /// Non-empty once the backend has stopped for a fault: why.
   std::string fault() const;
   RosStats stats() const;

@@ -63,9 +63,9 @@ wall=$(awk -v a="$(date +%s.%N)" -v b="$start" 'BEGIN {print a - b}')
 wait
 "$rd" beats "$work/music.wav" -o "$work/offline.beats" 2>/dev/null
 
-/usr/bin/python3 - "$work" "$duration_s" "$speed" "$wall" <<'PY'
+/usr/bin/python3 - "$work" "$duration_s" "$speed" "$wall" "$segment_s" <<'PY'
 import json, sys, numpy as np
-work, duration, speed, wall = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
+work, duration, speed, wall, step = sys.argv[1], *map(float, sys.argv[2:6])
 user, sys_s, maxrss = open(f"{work}/time.txt").read().split()[-3:]
 cpu = float(user) + float(sys_s)
 truth = np.loadtxt(f"{work}/truth.beats")
@@ -78,12 +78,8 @@ def beats_of(path):
         except ValueError: pass
     return np.array(out)
 offline = beats_of(f"{work}/offline.beats")
-live, moves = [], []
-for line in open(f"{work}/session.jsonl"):
-    o = json.loads(line)
-    if "beat" in o: live.append(o["beat"])
-    if "move" in o: moves.append(o["move"] if isinstance(o["move"], dict) else o)
-live = np.array(live)
+live = np.array([json.loads(l)["beat"] for l in open(f"{work}/live.jsonl") if l.startswith('{"beat"')])
+moves = [o for o in map(json.loads, open(f"{work}/session.jsonl")) if "move" in o]
 def f_measure(est, ref, tol=0.07):
     if len(est) == 0 or len(ref) == 0: return 0.0
     used = np.zeros(len(ref), bool); hit = 0
@@ -99,25 +95,28 @@ def offset_ms(est, ref):
     i = np.clip(np.searchsorted(ref, est), 1, len(ref) - 1)
     near = np.where(np.abs(ref[i - 1] - est) < np.abs(ref[i] - est), ref[i - 1], ref[i])
     return 1e3 * float(np.median(est - near))
-print(f"{'stretch [min]':<14} {'live F vs truth':>15} {'offset [ms]':>12} {'live F vs offline':>18} {'offset [ms]':>12}")
-step = 600.0 if duration >= 1200 else duration / 2
+print(f"{'BPM':>4} {'stretch [min]':<14} {'live F vs truth':>15} {'offset [ms]':>12} {'live F vs offline':>18} {'offset [ms]':>12}")
 t = 0.0
+bpms = [92, 104, 118, 128, 140, 110]
 while t < duration - 1:
     sel = lambda b: b[(b >= t + 5) & (b < t + step - 5)]  # a tempo change at each join
     l, tr, off = sel(live), sel(truth), sel(offline)
-    print(f"{t/60:5.0f}-{(t+step)/60:<7.0f} {f_measure(l, tr):15.3f} {offset_ms(l, tr):12.1f} {f_measure(l, off):18.3f} {offset_ms(l, off):12.1f}")
+    print(f"{bpms[int(t // step)]:>4} {t/60:6.1f}-{(t+step)/60:<7.1f} {f_measure(l, tr):15.3f} {offset_ms(l, tr):12.1f} {f_measure(l, off):18.3f} {offset_ms(l, off):12.1f}")
     t += step
 rss = np.loadtxt(f"{work}/rss_live.txt", ndmin=2)
 audio_t = rss[:, 0] * speed
 after1 = rss[audio_t >= 60, 1]
-on_beat = sum(1 for m in moves if abs(m.get("start_s", 0) - m.get("beat_s", 0)) < 1e-3)
-ahead = sum(1 for m in moves if m.get("scheduled_at_s", 1e9) < m.get("start_s", 0))
+on_beat = sum(1 for m in moves if abs(m["start"] - m["on_beat"]) < 1e-3)
+ahead = sum(1 for m in moves if m["scheduled_at"] < m["start"])
 plus2 = sum(1 for m in moves if m.get("reward", 0) >= 2)
 print(f"audio {duration/60:.0f} min in {wall:.0f} s ({duration/wall:.1f}x real time); CPU {cpu:.1f} s = {1e3*cpu/duration:.2f} ms per s of audio")
 if len(after1):
     print(f"resident memory: {after1[0]/1024:.1f} MB after the first minute of audio, {after1.max()/1024:.1f} MB at most, "
           f"{after1[-1]/1024:.1f} MB at the end: growth {(after1.max()-after1[0])/1024:.1f} MB")
-print(f"moves: {len(moves)}, on their beat {on_beat}, chosen ahead of their start {ahead}, +2 {plus2}")
+late = np.array([m["start"] - m["on_beat"] for m in moves])
+print(f"moves: {len(moves)}, starting on their beat {on_beat} (the others at the end of the move before: "
+      f"median {1e3*np.median(late[late >= 1e-3]) if (late >= 1e-3).any() else 0:.0f} ms later), "
+      f"chosen ahead of their start {ahead}, +2 {plus2}")
 PY
 
 if [[ $ros_min != 0 ]]; then

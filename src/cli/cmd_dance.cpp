@@ -15,6 +15,7 @@
 #include "robodance/dance/export.hpp"
 #include "robodance/dance/plot.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/atomic_file.hpp"
 #include "robodance/learn/qlearning.hpp"
 #include "robodance/learn/qtable.hpp"
 #include "robodance/robot/kinematic_backend.hpp"
@@ -139,6 +140,8 @@ std::string learned_table_path(const std::string& out) {
 constexpr int kInterruptedStatus = 130;
 
 void run_learn(const LearnOptions& o) {
+  for (const std::string* out : {&o.out, &o.csv, &o.curve_png, &o.curve_csv})
+    if (!out->empty()) util::check_writable(*out);
   auto backend = make_backend(o.backend, make_model(o.robot));
   const robot::PoseSet poses = poses_for(backend->model(), o.poses_file, o.robot);
   const Track track = beats_of(o.file, o.method);
@@ -190,6 +193,8 @@ class PlayAlong final : public robot::Backend {
 #endif
 
 void run_dance(const DanceOptions& o) {
+  for (const std::string* out : {&o.out, &o.trajectory, &o.save_q, &o.video.video, &o.video.poster})
+    if (!out->empty()) util::check_writable(*out);
   auto backend = make_backend(o.backend, make_model(o.robot));
   // Opened first: no sound card is a clear error before anything moves.
   std::unique_ptr<audio::Player> player;

@@ -11,6 +11,7 @@
 #include "robodance/dance/export.hpp"
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/atomic_file.hpp"
 #include "robodance/util/warning.hpp"
 #ifdef ROBODANCE_HAVE_MUJOCO
 #include "robodance/render/video.hpp"
@@ -145,6 +146,8 @@ void register_render_command(CLI::App& app) {
   r->add_option("--size", o.size, "Video size WxH")->capture_default_str();
   add_gl_option(r, o.gl);
   r->callback([] {
+    for (const std::string* out : {&o.video, &o.poster})
+      if (!out->empty()) util::check_writable(*out);
     if (is_session_log(json)) {
       const dance::LiveLog log = dance::read_live_log(json);
       if (log.moves.empty()) throw Error(json, "the session has no moves to show (was it run with --dance?)");

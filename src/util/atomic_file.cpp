@@ -81,6 +81,10 @@ AtomicFile::AtomicFile(fs::path target) : target_(std::move(target)) {
   temp_ = tmpl;
 }
 
+void check_writable(const fs::path& target) {
+  const AtomicFile probe(target);  // its temp file goes with it
+}
+
 AtomicFile::~AtomicFile() {
   if (!committed_ && !direct_) {
     std::error_code ec;

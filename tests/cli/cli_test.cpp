@@ -170,6 +170,27 @@ TEST_F(Cli, OutputsThatAreNotRegularFilesAreWrittenInPlace) {
   EXPECT_TRUE(std::filesystem::is_character_file(full));
 }
 
+// An output folder that does not exist is found before the work starts (a
+// learning run on the robot takes most of an hour), in one line naming the
+// path, and nothing is left behind.
+TEST_F(Cli, AMissingOutputFolderIsNamedBeforeAnyWork) {
+  TempDir d;
+  const std::string missing = d.file("no-such-folder");
+  for (const std::string& args : {" learn " + q(wav_) + " -o " + q(missing + "/q.json"),
+                                  " dance " + q(wav_) + " -o " + q(missing + "/dance.json"),
+                                  " dance " + q(wav_) + " -o " + q(d.file("dance.json")) + " --video " +
+                                      q(missing + "/dance.mp4")}) {
+    const auto r = run_command(kCli + args);
+    EXPECT_EQ(r.status, 1) << args;
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("cannot write in " + missing + " (No such file or directory)"), std::string::npos) << r.err;
+    EXPECT_EQ(r.out.find("learned"), std::string::npos) << "learned before failing: " << r.out;
+    EXPECT_EQ(r.err.find("learned"), std::string::npos) << "learned before failing: " << r.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(missing));
+  EXPECT_TRUE(std::filesystem::is_empty(d.path()));
+}
+
 TEST_F(Cli, OneBadFileDoesNotStopTheOthers) {
   TempDir d;
   const std::string missing = d.file("missing.wav");

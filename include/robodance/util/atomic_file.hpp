@@ -42,6 +42,11 @@ class AtomicFile {
   bool committed_ = false;
 };
 
+/// Throws the Error AtomicFile(target) would (a missing or read-only
+/// folder, a directory), leaving nothing behind: a long job checks its
+/// outputs before it starts, not after an hour of work.
+void check_writable(const std::filesystem::path& target);
+
 /// Writes `content` to `path` atomically.
 void write_text_atomic(const std::filesystem::path& path, std::string_view content);
 

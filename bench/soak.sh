@@ -11,7 +11,7 @@
 #     the simulated Baxter (bench/ros_latency_bench.cpp: a private rosmaster,
 #     sim-robot in a child process, real TCP), memory of both sampled.
 #   bench/soak.sh [LIVE_MIN=60] [ROS_MIN=30] [SPEED=20]     (after cmake --build --preset release)
-# ROS_MIN=0 skips the ROS run; the live run takes LIVE_MIN/SPEED minutes.
+# LIVE_MIN=0 or ROS_MIN=0 skips that run; the live run takes LIVE_MIN/SPEED minutes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 live_min=${1:-60} ros_min=${2:-30} speed=${3:-20}
@@ -36,6 +36,7 @@ sample_rss() {
   done
 }
 
+if [[ $live_min != 0 ]]; then
 echo "== live: $live_min min of music at ${speed}x real speed =="
 segment_s=$((live_min * 60 / 6))
 parts=()
@@ -95,13 +96,13 @@ def offset_ms(est, ref):
     i = np.clip(np.searchsorted(ref, est), 1, len(ref) - 1)
     near = np.where(np.abs(ref[i - 1] - est) < np.abs(ref[i] - est), ref[i - 1], ref[i])
     return 1e3 * float(np.median(est - near))
-print(f"{'BPM':>4} {'stretch [min]':<14} {'live F vs truth':>15} {'offset [ms]':>12} {'live F vs offline':>18} {'offset [ms]':>12}")
+print(f"{'BPM':>4} {'stretch [min]':<14} {'live F vs truth':>15} {'offset [ms]':>12} {'live F vs offline':>18} {'offset [ms]':>12} {'offline F vs truth':>19}")
 t = 0.0
 bpms = [92, 104, 118, 128, 140, 110]
 while t < duration - 1:
     sel = lambda b: b[(b >= t + 5) & (b < t + step - 5)]  # a tempo change at each join
     l, tr, off = sel(live), sel(truth), sel(offline)
-    print(f"{bpms[int(t // step)]:>4} {t/60:6.1f}-{(t+step)/60:<7.1f} {f_measure(l, tr):15.3f} {offset_ms(l, tr):12.1f} {f_measure(l, off):18.3f} {offset_ms(l, off):12.1f}")
+    print(f"{bpms[int(t // step)]:>4} {t/60:6.1f}-{(t+step)/60:<7.1f} {f_measure(l, tr):15.3f} {offset_ms(l, tr):12.1f} {f_measure(l, off):18.3f} {offset_ms(l, off):12.1f} {f_measure(off, tr):19.3f}")
     t += step
 rss = np.loadtxt(f"{work}/rss_live.txt", ndmin=2)
 audio_t = rss[:, 0] * speed
@@ -118,6 +119,7 @@ print(f"moves: {len(moves)}, starting on their beat {on_beat} (the others at the
       f"median {1e3*np.median(late[late >= 1e-3]) if (late >= 1e-3).any() else 0:.0f} ms later), "
       f"chosen ahead of their start {ahead}, +2 {plus2}")
 PY
+fi
 
 if [[ $ros_min != 0 ]]; then
   if [[ ! -x $ros_bench ]]; then

@@ -441,35 +441,43 @@ TEST_F(Cli, ALiveSessionLogRendersToAVideo) {
   EXPECT_FALSE(std::filesystem::exists(d.file("x.mp4")));
 }
 
-// Ctrl-C in the middle of a render: one line naming the file, a non-zero
-// exit, no temp file left beside it, and the old video untouched.
+// Ctrl-C in the middle of a render (`render`, and `dance --video` once it has
+// danced): one line naming the file, a non-zero exit, no temp file left
+// beside it, and the old video untouched.
 TEST_F(Cli, CtrlCDuringARenderKeepsTheOldVideo) {
   TempDir d;
   const std::string dj = d.file("d.json"), video = d.file("dance.mp4"), err = d.file("err.txt");
   ASSERT_EQ(run_command(kCli + " dance " + q(wav_) + " --moves 100 -o " + q(dj)).status, 0);
-  { std::ofstream(video) << "the old video"; }
-  robodance::test::ChildProcess render({kCli, "render", dj, wav_, "-o", video, "--size", "320x180"}, "", err);
-  // Wait until the render has begun (ffmpeg writes into the temp file beside the target).
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  auto others = [&] {
-    int n = 0;
-    for (const auto& e : std::filesystem::directory_iterator(d.path()))
-      n += e.path().filename().string().find("dance.mp4.") != std::string::npos;
-    return n;
-  };
-  while (others() == 0 && render.running() && std::chrono::steady_clock::now() < until)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  ASSERT_TRUE(render.running()) << "the render ended before it could be interrupted";
-  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-  render.signal(SIGINT);
-  const auto status = render.wait(20.0);
-  ASSERT_TRUE(status.has_value()) << "still running after SIGINT";
-  EXPECT_EQ(*status, 1);
-  const std::string message = slurp(err);
-  EXPECT_NE(message.find(video + ": interrupted (SIGINT)"), std::string::npos) << message;
-  EXPECT_EQ(count_lines(message), 1) << message;
-  EXPECT_EQ(slurp(video), "the old video");
-  EXPECT_EQ(others(), 0) << "a temp file was left behind";
+  const std::vector<std::vector<std::string>> commands = {
+      {kCli, "render", dj, wav_, "-o", video, "--size", "320x180"},
+      {kCli, "dance", wav_, "--moves", "100", "-o", d.file("d2.json"), "--video", video, "--size", "320x180"}};
+  for (const auto& argv : commands) {
+    SCOPED_TRACE(argv[1]);
+    { std::ofstream(video) << "the old video"; }
+    robodance::test::ChildProcess render(argv, "", err);
+    // Wait until the render has begun (ffmpeg writes into the temp file beside the target).
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    auto others = [&] {
+      int n = 0;
+      for (const auto& e : std::filesystem::directory_iterator(d.path()))
+        n += e.path().filename().string().find("dance.mp4.") != std::string::npos;
+      return n;
+    };
+    while (others() == 0 && render.running() && std::chrono::steady_clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    ASSERT_TRUE(render.running()) << "the render ended before it could be interrupted";
+    std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+    render.signal(SIGINT);
+    const auto status = render.wait(20.0);
+    ASSERT_TRUE(status.has_value()) << "still running after SIGINT";
+    EXPECT_EQ(*status, 1);
+    const std::string message = slurp(err);
+    EXPECT_NE(message.find(video + ": interrupted (SIGINT)"), std::string::npos) << message;
+    // dance also says what it learned before it rendered
+    EXPECT_EQ(count_lines(message), argv[1] == "render" ? 1 : 2) << message;
+    EXPECT_EQ(slurp(video), "the old video");
+    EXPECT_EQ(others(), 0) << "a temp file was left behind";
+  }
 }
 #endif
 

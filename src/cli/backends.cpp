@@ -27,7 +27,11 @@ std::unique_ptr<robot::Backend> make_backend(const std::string& name, const robo
   if (name == "mujoco") return std::make_unique<robot::MujocoBackend>(model);
 #endif
 #ifdef ROBODANCE_HAVE_ROS
-  if (name == "ros") return std::make_unique<robot::RosBackend>(model);
+  if (name == "ros") {
+    robot::RosBackendConfig cfg;
+    cfg.ros_args = ros_arguments();
+    return std::make_unique<robot::RosBackend>(model, cfg);
+  }
 #endif
   throw Error("--backend", "unknown robot backend '" + name + "' (this build has: " + backend_names() + ")");
 }
@@ -52,5 +56,28 @@ std::string backend_names() {
 #endif
   return names;
 }
+
+namespace {
+std::vector<std::string> g_ros_args;
+}
+
+void take_ros_arguments(int& argc, char** argv) {
+#ifdef ROBODANCE_HAVE_ROS
+  int kept = 1;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]).find(":=") != std::string::npos)
+      g_ros_args.emplace_back(argv[i]);
+    else
+      argv[kept++] = argv[i];
+  }
+  argc = kept;
+  argv[argc] = nullptr;
+#else
+  (void)argc;
+  (void)argv;
+#endif
+}
+
+const std::vector<std::string>& ros_arguments() { return g_ros_args; }
 
 }  // namespace robodance::cli

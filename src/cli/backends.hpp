@@ -3,6 +3,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -24,6 +25,13 @@ std::unique_ptr<robot::Backend> make_backend(const std::string& name, const robo
 /// The same for Baxter.
 std::unique_ptr<robot::Backend> make_backend(const std::string& name);
 std::string backend_names();
+
+/// ROS's command-line arguments (name:=value: remappings, __name:=,
+/// __ns:=, _param:=) are taken out of argv before the options are parsed,
+/// as ros::removeROSArgs does, and given to the ROS node (--backend ros,
+/// sim-robot). Only in a build with ROS: elsewhere they stay, and are errors.
+void take_ros_arguments(int& argc, char** argv);
+const std::vector<std::string>& ros_arguments();
 
 /// The part of a move's duration the backend cannot give the arms
 /// (RosBackend::settle_s(); 0 for a simulator).

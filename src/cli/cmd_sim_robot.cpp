@@ -3,6 +3,7 @@
 // so the whole ROS pipeline runs without a robot.
 #include <iostream>
 
+#include "backends.hpp"
 #include "common.hpp"
 #ifdef ROBODANCE_HAVE_ROS
 #include "robodance/sim_robot/ros_sim_robot.hpp"
@@ -20,7 +21,12 @@ void register_sim_robot_command(CLI::App& app) {
       ->check(CLI::IsMember({"kinematic"}))
       ->capture_default_str();
   s->add_option("--rate", cfg.publish_hz, "joint_states rate [Hz]")->check(CLI::Range(1.0, 1000.0))->capture_default_str();
-  s->callback([] { robot::run_sim_robot(cfg, std::cout); });
+  s->footer("ROS arguments: __name:=NAME renames the node (default robodance_sim_robot, one robot per "
+            "namespace), __ns:=/NS serves robot/joint_states and robot/limb/... under /NS, from:=to remaps a name.");
+  s->callback([] {
+    cfg.ros_args = ros_arguments();
+    robot::run_sim_robot(cfg, std::cout);
+  });
 #else
   (void)app;  // this build has no ROS: the command is not offered
 #endif

@@ -5,6 +5,7 @@
 #include <iostream>
 #include <string_view>
 
+#include "backends.hpp"
 #include "common.hpp"
 #include "video.hpp"
 #include "robodance/util/warning.hpp"
@@ -25,6 +26,7 @@ int main(int argc, char** argv) {
   robodance::cli::register_sim_robot_command(app);
   robodance::cli::register_render_command(app);
   robodance::cli::register_live_command(app);
+  robodance::cli::take_ros_arguments(argc, argv);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

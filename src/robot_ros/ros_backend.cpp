@@ -77,9 +77,12 @@ struct RosBackend::Impl {
   JointVector q_latest;
   bool have_state = false;
   SteadyClock::time_point state_time;
-  std::vector<std::string> names_cache;
-  std::vector<int> name_index;
+  ros_bridge::JointStateReader reader{cfg.state_limit_margin_rad};
   JointVector q_scratch;
+  std::string state_problem;  // the first bad state, "" while none
+  std::string state_publisher;  // who sends the arm's joints (the first sender)
+  double last_stamp_s = 0.0;
+  std::string topic;  // joint_states_topic, resolved
 
   // Master liveness, written by the master thread.
   std::atomic<double> master_ok_s{0.0};  // steady seconds of the last answer
@@ -114,12 +117,49 @@ struct RosBackend::Impl {
   double clock() const { return track_clock ? track_clock() : ros_bridge::ros_now_s() - epoch_s; }
   Seconds settle() const { return cfg.lead_s + cfg.handover_s + cfg.goal_time_s; }
 
-  void on_joint_state(const sensor_msgs::JointState::ConstPtr& msg) {
+  void on_joint_state(const ros::MessageEvent<sensor_msgs::JointState const>& event) {
+    const sensor_msgs::JointState& msg = *event.getMessage();
     std::lock_guard<std::mutex> lock(state_mutex);
-    if (!ros_bridge::joint_state_to_q(model, *msg, names_cache, name_index, q_scratch)) return;
+    if (!state_problem.empty()) return;  // the first problem is the fault; nothing after it counts
+    auto bad = [&](const std::string& why) { state_problem = topic + ": " + why; };
+    const auto outcome = reader.read(model, msg, q_scratch);
+    if (outcome == ros_bridge::JointStateReader::Outcome::skipped) return;
+    if (outcome == ros_bridge::JointStateReader::Outcome::bad) return bad(reader.problem());
+    const std::string& from = event.getPublisherName();
+    if (state_publisher.empty()) state_publisher = from;
+    if (from != state_publisher)
+      return bad("arm joints from " + from + " as well as " + state_publisher + " (two robots on one topic?)");
+    const double stamp = msg.header.stamp.toSec(), now = ros_bridge::ros_now_s();
+    if (stamp == 0.0) return bad("a state with no header.stamp");
+    if (now - stamp > cfg.state_timeout_s)
+      return bad("a state stamped " + fmt(now - stamp, 2) + " s ago (stale, or the robot's clock is behind)");
+    if (stamp - now > cfg.state_timeout_s)
+      return bad("a state stamped " + fmt(stamp - now, 2) + " s ahead (is the robot's clock synchronised?)");
+    if (stamp < last_stamp_s)
+      return bad("stamps went back " + fmt(last_stamp_s - stamp, 4) + " s (out of order)");
+    last_stamp_s = stamp;
     q_latest = q_scratch;
     have_state = true;
     state_time = SteadyClock::now();
+  }
+
+  std::string state_fault() const {
+    std::lock_guard<std::mutex> lock(state_mutex);
+    return state_problem;
+  }
+
+  // Refuses to send on a state older than state_max_age_s (a fault).
+  void require_fresh_state(const char* what) {
+    double age;
+    {
+      std::lock_guard<std::mutex> lock(state_mutex);
+      age = seconds_since(state_time);
+    }
+    if (age > cfg.state_max_age_s) {
+      fail(std::string(what) + ": the latest " + topic + " is " + fmt(age, 2) + " s old (more than " +
+           fmt(cfg.state_max_age_s, 2) + " s); nothing sent");
+      throw_fault();
+    }
   }
 
   // Records a fault and stops the robot: cancels every goal on both servers.
@@ -154,6 +194,9 @@ struct RosBackend::Impl {
   // What is wrong now, or "" (joint states, master, SIGINT, goal states).
   std::string check_health() {
     if (ros_bridge::sigint_requested()) return "interrupted (SIGINT)";
+    if (std::string bad = state_fault(); !bad.empty()) return bad;
+    if (!ros_bridge::node_ok())
+      return "ROS shut this node (" + ros_bridge::node_name() + ") down (did another node take its name?)";
     if (monitoring) {
       double age;
       {
@@ -161,7 +204,7 @@ struct RosBackend::Impl {
         age = have_state ? seconds_since(state_time) : 0.0;
       }
       if (age > cfg.state_timeout_s)
-        return cfg.joint_states_topic + " silent for " + fmt(age, 2) + " s (the robot stopped reporting)";
+        return topic + " silent for " + fmt(age, 2) + " s (the robot stopped reporting)";
       const double master_age = steady_now() - master_ok_s.load();
       if (master_age > cfg.master_timeout_s)
         return "lost the ROS master at " + ros_bridge::master_uri() + " (no answer for " + fmt(master_age, 2) + " s)";
@@ -316,16 +359,22 @@ RosBackend::RosBackend(Model model, const RosBackendConfig& cfg)
     throw Error("ros backend",
                 "invalid configuration (needs 0 < min_lead_s <= lead_s, state_timeout_s and "
                 "home_velocity_rad_s > 0, goal_points >= 2)");
-  ros_bridge::ensure_node(cfg.node_name, cfg.connect_timeout_s);
+  ros_bridge::ensure_node(cfg.node_name, cfg.anonymous_name, cfg.ros_args, cfg.connect_timeout_s);
   if (cfg.handle_sigint) ros_bridge::install_sigint_handler();
 
   m.nh = std::make_unique<ros::NodeHandle>();
   m.nh->setCallbackQueue(&m.queue);
   m.spinner = std::make_unique<ros::AsyncSpinner>(1, &m.queue);
   m.spinner->start();
-  m.joint_sub = m.nh->subscribe<sensor_msgs::JointState>(
-      cfg.joint_states_topic, 20, [&m](const sensor_msgs::JointState::ConstPtr& msg) { m.on_joint_state(msg); },
-      ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+  m.topic = m.nh->resolveName(cfg.joint_states_topic);
+  // A short queue: a flood of states is dropped in roscpp (the oldest
+  // first), so it costs neither memory nor the actions' callbacks their turn.
+  ros::SubscribeOptions sub;
+  sub.initByFullCallbackType<const ros::MessageEvent<sensor_msgs::JointState const>&>(
+      cfg.joint_states_topic, 20,
+      [&m](const ros::MessageEvent<sensor_msgs::JointState const>& e) { m.on_joint_state(e); });
+  sub.transport_hints = ros::TransportHints().tcpNoDelay();
+  m.joint_sub = m.nh->subscribe(sub);
   for (int a = 0; a < kArms; ++a)
     m.clients[std::size_t(a)] =
         std::make_unique<Client>(*m.nh, ros_bridge::action_name(cfg.action_namespace, Arm(a)), false);
@@ -334,15 +383,17 @@ RosBackend::RosBackend(Model model, const RosBackendConfig& cfg)
   auto remaining = [&] { return std::max(0.0, std::chrono::duration<double>(give_up - SteadyClock::now()).count()); };
   for (int a = 0; a < kArms; ++a)
     if (!m.clients[std::size_t(a)]->waitForServer(ros::Duration(std::max(remaining(), 0.01))))
-      throw Error("ros backend", "no action server " + ros_bridge::action_name(cfg.action_namespace, Arm(a)) +
+      throw Error("ros backend", "no action server " +
+                                     m.nh->resolveName(ros_bridge::action_name(cfg.action_namespace, Arm(a))) +
                                      " within " + fmt(cfg.connect_timeout_s, 1) + " s (is the robot enabled?)");
   while (true) {
     {
       std::lock_guard<std::mutex> lock(m.state_mutex);
       if (m.have_state) break;
+      if (!m.state_problem.empty()) throw Error("ros backend", m.state_problem);
     }
     if (remaining() <= 0.0)
-      throw Error("ros backend", "no message on " + cfg.joint_states_topic + " naming all " +
+      throw Error("ros backend", "no message on " + m.topic + " naming all " +
                                      std::to_string(m.model.nq()) + " arm joints within " +
                                      fmt(cfg.connect_timeout_s, 1) + " s");
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -401,6 +452,7 @@ void RosBackend::go_to(const JointVector& q) {
   m.check_usable();
   m.track_clock = nullptr;  // homing runs on ROS time; the clock restarts at 0
   m.model.check_within_limits(q, "ros backend: go_to pose");
+  m.require_fresh_state("go_to");
   const JointVector from = m.latest_state();
   // A quintic over T peaks at 1.875 |dq| / T: slow enough for every joint.
   double T = m.cfg.home_min_duration_s;
@@ -458,6 +510,7 @@ MoveResult RosBackend::execute(const MoveCommand& cmd) {
   std::vector<JointSample>* trace = m.record_hz > 0.0 ? &result.trace : nullptr;
   m.wait_until(start - m.cfg.lead_s, trace, next_sample);
 
+  m.require_fresh_state("execute");
   const JointVector now_q = m.latest_state();
   const auto [j, off] = worst_joint(m.model, now_q, cmd.from, -1);
   if (off > m.cfg.from_tolerance_rad) {

@@ -2,6 +2,7 @@
 #include "robodance/robot_ros/ros_convert.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 #include "robodance/error.hpp"
 
@@ -39,58 +40,67 @@ control_msgs::FollowJointTrajectoryGoal make_goal(const Model& model, Arm arm,
   return goal;
 }
 
-std::vector<TrajectoryPoint> arm_points(const Model& model, Arm arm, const trajectory_msgs::JointTrajectory& traj) {
-  const std::vector<std::string> names = arm_joint_names(model, arm);
-  const std::size_t n = names.size();
-  if (traj.joint_names.size() != n)
-    throw Error("trajectory", "has " + std::to_string(traj.joint_names.size()) + " joints, the " + to_string(arm) +
-                                  " arm has " + std::to_string(n));
-  // Position in the message of each of the arm's joints.
-  std::vector<std::size_t> from(n, n);
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t m = 0; m < n; ++m)
-      if (traj.joint_names[m] == names[i]) from[i] = m;
-  for (std::size_t i = 0; i < n; ++i)
-    if (from[i] == n) throw Error("trajectory", "joint " + names[i] + " is missing");
+namespace {
 
-  std::vector<TrajectoryPoint> points(traj.points.size());
-  for (std::size_t k = 0; k < traj.points.size(); ++k) {
-    const trajectory_msgs::JointTrajectoryPoint& p = traj.points[k];
-    if (p.positions.size() != n)
-      throw Error("trajectory", "point " + std::to_string(k) + " has " + std::to_string(p.positions.size()) +
-                                    " positions for " + std::to_string(n) + " joints");
-    const bool has_v = !p.velocities.empty();
-    if (has_v && p.velocities.size() != n)
-      throw Error("trajectory", "point " + std::to_string(k) + " has " + std::to_string(p.velocities.size()) +
-                                    " velocities for " + std::to_string(n) + " joints");
-    points[k].positions.resize(Eigen::Index(n));
-    if (has_v) points[k].velocities.resize(Eigen::Index(n));
-    for (std::size_t i = 0; i < n; ++i) {
-      points[k].positions[Eigen::Index(i)] = p.positions[from[i]];
-      if (has_v) points[k].velocities[Eigen::Index(i)] = p.velocities[from[i]];
-    }
-    points[k].time_from_start_s = p.time_from_start.toSec();
-  }
-  return points;
+std::string value_name(double x) { return std::isnan(x) ? "NaN" : x > 0 ? "+inf" : "-inf"; }
+
+std::string fmt3(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3f", x);
+  return buf;
 }
 
-bool joint_state_to_q(const Model& model, const sensor_msgs::JointState& msg, std::vector<std::string>& names_cache,
-                      std::vector<int>& index, JointVector& q) {
-  if (names_cache != msg.name) {
-    names_cache = msg.name;
-    index.assign(msg.name.size(), -1);
+}  // namespace
+
+JointStateReader::Outcome JointStateReader::read(const Model& model, const sensor_msgs::JointState& msg,
+                                                 JointVector& q) {
+  if (names_ != msg.name) {
+    names_ = msg.name;
+    index_.assign(msg.name.size(), -1);
+    names_problem_.clear();
+    named_ = 0;
+    std::vector<int> seen(std::size_t(model.nq()), 0);
     for (std::size_t m = 0; m < msg.name.size(); ++m)
       for (int i = 0; i < model.nq(); ++i)
-        if (model.joint(i).name == msg.name[m]) index[m] = i;
+        if (model.joint(i).name == msg.name[m]) {
+          index_[m] = i;
+          if (seen[std::size_t(i)]++ == 1 && names_problem_.empty()) names_problem_ = msg.name[m] + " is named twice";
+        }
+    for (int i = 0; i < model.nq(); ++i) named_ += seen[std::size_t(i)] > 0;
+    if (names_problem_.empty() && named_ > 0 && named_ < model.nq())
+      for (int i = 0; i < model.nq(); ++i)
+        if (!seen[std::size_t(i)]) {
+          names_problem_ = model.joint(i).name + " is missing (" + std::to_string(named_) + " of the " +
+                           std::to_string(model.nq()) + " arm joints named)";
+          break;
+        }
+  }
+  if (named_ == 0) return Outcome::skipped;
+  auto bad = [this](std::string why) {
+    problem_ = std::move(why);
+    return Outcome::bad;
+  };
+  if (!names_problem_.empty()) return bad(names_problem_);
+  const std::size_t n = msg.name.size();
+  if (msg.position.size() != n)
+    return bad(std::to_string(n) + " names but " + std::to_string(msg.position.size()) + " positions");
+  if (!msg.velocity.empty() && msg.velocity.size() != n)
+    return bad(std::to_string(n) + " names but " + std::to_string(msg.velocity.size()) + " velocities");
+  if (!msg.effort.empty() && msg.effort.size() != n)
+    return bad(std::to_string(n) + " names but " + std::to_string(msg.effort.size()) + " efforts");
+  for (std::size_t m = 0; m < n; ++m) {
+    if (index_[m] < 0) continue;
+    const double x = msg.position[m];
+    if (!std::isfinite(x)) return bad(msg.name[m] + " is " + value_name(x));
+    const JointLimits& l = model.limits(index_[m]);
+    if (x < l.lower - margin_ || x > l.upper + margin_)
+      return bad(msg.name[m] + " at " + fmt3(x) + " rad, beyond its limits " + fmt3(l.lower) + " .. " +
+                 fmt3(l.upper));
   }
   if (q.size() != model.nq()) q.resize(model.nq());
-  int found = 0;
-  for (std::size_t m = 0; m < index.size() && m < msg.position.size(); ++m)
-    if (index[m] >= 0 && std::isfinite(msg.position[m])) {
-      q[index[m]] = msg.position[m];
-      ++found;
-    }
-  return found == model.nq();
+  for (std::size_t m = 0; m < n; ++m)
+    if (index_[m] >= 0) q[index_[m]] = msg.position[m];
+  return Outcome::ok;
 }
 
 }  // namespace robodance::robot::ros_bridge

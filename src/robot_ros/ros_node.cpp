@@ -25,12 +25,25 @@ std::string master_uri() {
   return env && *env ? env : "http://localhost:11311";
 }
 
-void ensure_node(const std::string& name, Seconds timeout_s) {
+void ensure_node(const std::string& name, bool anonymous, const std::vector<std::string>& ros_args,
+                 Seconds timeout_s) {
   std::lock_guard<std::mutex> lock(g_mutex);
   if (g_started) return;
   if (!ros::isInitialized()) {
     ros::M_string remappings;
-    ros::init(remappings, name, ros::init_options::NoSigintHandler);
+    for (const std::string& a : ros_args) {
+      const std::size_t eq = a.find(":=");
+      if (eq == std::string::npos || eq == 0)
+        throw Error("ROS argument '" + a + "'", "expected name:=value (e.g. __name:=robodance2, __ns:=/robot2)");
+      remappings[a.substr(0, eq)] = a.substr(eq + 2);
+    }
+    uint32_t options = ros::init_options::NoSigintHandler;
+    if (anonymous) options |= ros::init_options::AnonymousName;
+    try {
+      ros::init(remappings, name, options);
+    } catch (const ros::Exception& e) {
+      throw Error("ROS arguments", e.what());
+    }
   }
   // A second, not forever: a dead master must surface as an error.
   ros::master::setRetryTimeout(ros::WallDuration(1.0));
@@ -49,6 +62,10 @@ void shutdown_node() {
   std::lock_guard<std::mutex> lock(g_mutex);
   if (ros::isStarted()) ros::shutdown();
 }
+
+std::string node_name() { return ros::isInitialized() ? ros::this_node::getName() : std::string(); }
+
+bool node_ok() { return ros::ok(); }
 
 bool master_alive() { return ros::isInitialized() && ros::master::check(); }
 

@@ -21,6 +21,7 @@
 #include "robodance/robot/trajectory.hpp"
 #include "robodance/robot_ros/ros_convert.hpp"
 #include "robodance/robot_ros/ros_node.hpp"
+#include "robodance/sim_robot/goal_check.hpp"
 
 namespace robodance::robot {
 
@@ -126,13 +127,16 @@ struct RosSimRobot::Impl {
     const int off = model.arm_offset(arm), n = model.arm_dof(arm);
     const std::vector<std::string> names = ros_bridge::arm_joint_names(model, arm);
 
-    std::vector<TrajectoryPoint> points;
-    try {
-      points = ros_bridge::arm_points(model, arm, goal->trajectory);
-    } catch (const Error& e) {
-      return abort(server, rec, Result::INVALID_JOINTS, e.what());
+    JointVector current, current_v;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      current = q.segment(off, n);
+      current_v = qdot.segment(off, n);
     }
-    if (points.empty()) return abort(server, rec, Result::INVALID_GOAL, "trajectory: no points");
+    ros_bridge::GoalVerdict verdict =
+        ros_bridge::check_goal(model, arm, *goal, current, current_v, ros_bridge::ros_now_s(), cfg.max_goal_points);
+    if (!verdict.ok()) return abort(server, rec, verdict.error_code, verdict.error_string);
+    std::vector<TrajectoryPoint> points = std::move(verdict.points);
 
     // The goal's own tolerances override the server's, per joint (JTAS rules:
     // 0 keeps the default, a negative value lifts the limit).
@@ -146,11 +150,9 @@ struct RosSimRobot::Impl {
         if (t.name == names[i] && t.position > 0.0) goal_tol[i] = t.position;
     }
 
-    const double stamp = goal->trajectory.header.stamp.toSec();
-    const double start = stamp > 0.0 ? stamp : ros_bridge::ros_now_s();
+    const double start = verdict.start_s;
     const JointVector last = points.back().positions;
     try {
-      const JointVector current = arm_q(arm);
       std::lock_guard<std::mutex> lock(mutex);
       path_fault[std::size_t(arm)].clear();
       follower->start(arm, current, std::move(points), start, jtas, path_tol);
@@ -282,7 +284,7 @@ RosSimRobot::RosSimRobot(Model model, const RosSimRobotConfig& cfg, JointVector 
   m.qdot = m.q_next = m.qdot_next = JointVector::Zero(nq);
   m.jammed.assign(std::size_t(nq), 0);
 
-  ros_bridge::ensure_node(cfg.node_name, cfg.connect_timeout_s);
+  ros_bridge::ensure_node(cfg.node_name, /*anonymous=*/false, cfg.ros_args, cfg.connect_timeout_s);
   m.nh = std::make_unique<ros::NodeHandle>();
   m.nh->setCallbackQueue(&m.queue);
   m.spinner = std::make_unique<ros::AsyncSpinner>(1, &m.queue);
@@ -345,11 +347,23 @@ void run_sim_robot(const RosSimRobotConfig& cfg, std::ostream& log, JointVector 
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
   RosSimRobot robot(baxter(), cfg, std::move(q0));
-  log << "sim-robot: serving " << ros_bridge::action_name(cfg.action_namespace, Arm::left) << ", "
-      << ros_bridge::action_name(cfg.action_namespace, Arm::right) << " and " << cfg.joint_states_topic << " ("
-      << cfg.backend << " servos) at " << ros_bridge::master_uri() << "; Ctrl-C stops" << std::endl;
+  const ros::NodeHandle nh;
+  log << "sim-robot: " << ros_bridge::node_name() << " serving "
+      << nh.resolveName(ros_bridge::action_name(cfg.action_namespace, Arm::left)) << ", "
+      << nh.resolveName(ros_bridge::action_name(cfg.action_namespace, Arm::right)) << " and "
+      << nh.resolveName(cfg.joint_states_topic) << " (" << cfg.backend << " servos) at " << ros_bridge::master_uri()
+      << "; Ctrl-C stops" << std::endl;
+  // Woken now and then to see whether ROS shut the node down (a second
+  // robot registered under this name): then this one is no longer the robot.
   int sig = 0;
-  sigwait(&stop_signals, &sig);
+  const timespec period{0, 100 * 1000 * 1000};
+  while ((sig = sigtimedwait(&stop_signals, nullptr, &period)) < 0) {
+    if (!ros_bridge::node_ok()) {
+      robot.shutdown();
+      throw Error("sim-robot", "ROS shut the node " + ros_bridge::node_name() +
+                                   " down (another node registered with its name?)");
+    }
+  }
   robot.shutdown();
   log << "sim-robot: stopped (" << (sig == SIGINT ? "SIGINT" : "SIGTERM") << ")" << std::endl;
 }

@@ -37,6 +37,13 @@
 ///  - a goal aborted or rejected by the robot (e.g. PATH_TOLERANCE_VIOLATED),
 ///    or lost (its server went away);
 ///  - /robot/joint_states silent for state_timeout_s (0.5 s);
+///  - a bad joint state, on arrival (ros_convert.hpp, JointStateReader): a
+///    value not finite or far beyond its limits, arrays of the wrong length,
+///    arm joints missing or named twice; or a stamp of 0, older or newer than
+///    now by state_timeout_s, or earlier than the last one; or arm joints from
+///    a second publisher (two robots on one topic). Messages naming no arm
+///    joint (another source's) are skipped;
+///  - the node shut down by ROS (another node took its name);
 ///  - the master not answering for master_timeout_s;
 ///  - SIGINT (Ctrl-C; a second Ctrl-C kills the process the default way)
 /// stops the dance at once: every goal on both arms' servers is cancelled, and
@@ -63,10 +70,16 @@
 namespace robodance::robot {
 
 struct RosBackendConfig {
-  std::string node_name = "robodance";  ///< this process's ROS node
-  std::string joint_states_topic = "/robot/joint_states";
+  /// This process's ROS node: `node_name` with a unique suffix when
+  /// anonymous_name (several clients may share a master), as ros_args
+  /// (the command line's name:=value arguments, ros_node.hpp) leave it.
+  std::string node_name = "robodance";
+  bool anonymous_name = true;
+  std::vector<std::string> ros_args;
+  /// Relative names resolve in the node's namespace (__ns:=): "/robot/..." by default.
+  std::string joint_states_topic = "robot/joint_states";
   /// The actions are <action_namespace>/<left|right>/follow_joint_trajectory.
-  std::string action_namespace = "/robot/limb";
+  std::string action_namespace = "robot/limb";
   /// Master, joint states and both action servers must answer within this.
   Seconds connect_timeout_s = 5.0;
   Seconds lead_s = 0.1;  ///< goals are sent this long before their stamp
@@ -77,7 +90,14 @@ struct RosBackendConfig {
   /// goal_time_tolerance sent with each goal: how long the JTAS holds the last
   /// point before SUCCEEDED (Baxter's default, used when 0 is sent, is 0.1 s).
   Seconds goal_time_s = 0.05;
-  Seconds state_timeout_s = 0.5;   ///< joint_states silent this long is a fault
+  /// joint_states silent this long is a fault, and so is a state stamped
+  /// this far from now (stale, or the robot's clock is off).
+  Seconds state_timeout_s = 0.5;
+  /// Goals go out only on a state younger than this (the from-check).
+  Seconds state_max_age_s = 0.2;
+  /// A joint state this far beyond a joint's limits is a fault (the real arm
+  /// reads a little past them; garbage reads far past).
+  Radians state_limit_margin_rad = 0.1;
   Seconds master_timeout_s = 0.6;  ///< the master unanswered this long is a fault
   Seconds master_check_period_s = 0.2;
   /// A clock of set_clock() standing still this long while a move waits on it is a fault.

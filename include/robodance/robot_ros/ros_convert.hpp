@@ -7,6 +7,7 @@
 #include <sensor_msgs/JointState.h>
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "robodance/robot/command.hpp"
@@ -27,15 +28,30 @@ control_msgs::FollowJointTrajectoryGoal make_goal(const Model& model, Arm arm,
                                                   const std::vector<TrajectoryPoint>& points, double stamp_s,
                                                   Seconds goal_time_s);
 
-/// The points of `traj` for `arm` in the arm's joint order (arm_dof entries
-/// each). Throws Error("trajectory: ...") when the names are not exactly the
-/// arm's joints, or a point has the wrong number of values.
-std::vector<TrajectoryPoint> arm_points(const Model& model, Arm arm, const trajectory_msgs::JointTrajectory& traj);
+/// Reads /robot/joint_states into model order, saying what is wrong with a
+/// message instead of dropping it. A message that names none of the model's
+/// joints is another source's (a gripper's, the head's: a joint_states topic
+/// may carry several) and is skipped; one that names some must name all,
+/// once each, with as many positions as names (velocity and effort: as many,
+/// or none), every position finite and within the joint's limits give or
+/// take limit_margin_rad. Names of other joints (Baxter's head_pan,
+/// torso_t0) are ignored. The name lookup is rebuilt only when the names change.
+class JointStateReader {
+ public:
+  enum class Outcome { ok, skipped, bad };
+  explicit JointStateReader(Radians limit_margin_rad = 0.1) : margin_(limit_margin_rad) {}
+  /// ok: q (resized to model.nq()) holds the message's positions. bad:
+  /// problem() says why in a few words ("left_s0 is NaN"), q is unchanged.
+  Outcome read(const Model& model, const sensor_msgs::JointState& msg, JointVector& q);
+  const std::string& problem() const { return problem_; }
 
-/// Fills q (model order) from a joint state: maps names through `index`
-/// (rebuilt when the message's names change; -1 for joints of no interest).
-/// Returns false unless every model joint was present.
-bool joint_state_to_q(const Model& model, const sensor_msgs::JointState& msg, std::vector<std::string>& names_cache,
-                      std::vector<int>& index, JointVector& q);
+ private:
+  Radians margin_;
+  std::vector<std::string> names_;  // the names the lookup was built for
+  std::vector<int> index_;          // message column -> model joint, or -1
+  std::string names_problem_;       // what is wrong with names_ ("" or why)
+  int named_ = 0;                   // model joints named in names_
+  std::string problem_;
+};
 
 }  // namespace robodance::robot::ros_bridge

@@ -10,15 +10,30 @@
 /// hang. Only the ROS layers (robot_ros, sim_robot) include this header.
 #pragma once
 #include <string>
+#include <vector>
 
 #include "robodance/units.hpp"
 
 namespace robodance::robot::ros_bridge {
 
-/// Initialises and starts the process's node named `name` (the first caller's
-/// name wins) once the master answers. Throws Error("ROS master URI: no ROS
-/// master answers (is roscore running? ROS_MASTER_URI=...)") after timeout_s.
-void ensure_node(const std::string& name, Seconds timeout_s);
+/// Initialises and starts the process's node (the first caller's settings
+/// win) once the master answers. `name` is the default name; `anonymous`
+/// gives it a unique suffix (ros::init_options::AnonymousName: several such
+/// nodes may run on one master); `ros_args` are the ROS command-line
+/// arguments, applied as ros::init applies them: "from:=to" remaps a name,
+/// "__name:=n" renames the node (and turns the suffix off), "__ns:=/ns" puts
+/// it and its relative names in a namespace, "_param:=value" sets a private
+/// parameter. Throws Error("ROS argument ...") for an argument without
+/// ":=" or an invalid name, and Error("ROS master URI: no ROS master answers
+/// (is roscore running? ROS_MASTER_URI=...)") after timeout_s.
+void ensure_node(const std::string& name, bool anonymous, const std::vector<std::string>& ros_args,
+                 Seconds timeout_s);
+
+/// The node's full name ("/robodance_1734..."); "" before ensure_node().
+std::string node_name();
+/// False once ROS has shut the node down: the master's request (another node
+/// registered with the same name) or shutdown_node().
+bool node_ok();
 
 /// Unregisters and stops the node (ros::shutdown): before taking a master
 /// down, so that the node does not wait on it at exit. No ROS object of this

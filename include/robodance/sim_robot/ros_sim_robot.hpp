@@ -4,10 +4,13 @@
 /// latency benchmark. It serves what Baxter's SDK serves:
 ///  - one control_msgs/FollowJointTrajectory action per arm
 ///    (<action_namespace>/<left|right>/follow_joint_trajectory) with the
-///    semantics of Baxter's Joint Trajectory Action Server: a new goal
+///    semantics of Baxter's Joint Trajectory Action Server, except where
+///    those are unsafe (goal_check.hpp: the control_msgs convention then):
+///    goals are checked as goal_check.hpp says; a new goal
 ///    preempts the running one; the goal waits for trajectory.header.stamp
-///    (0: now; a stamp in the past makes it skip ahead, as the JTAS does);
-///    a one-point goal gets the current position prepended; the cubic Bezier
+///    (0: now; a stamp in the past makes it skip ahead, as the JTAS does,
+///    but a trajectory wholly in the past is refused); a goal whose first
+///    point is later than 0 gets the current position prepended; the cubic Bezier
 ///    spline of trajectory.hpp is commanded at 100 Hz; a joint whose
 ///    tracking error reaches the path tolerance (0.35 rad, or the goal's
 ///    path_tolerance) aborts the goal with PATH_TOLERANCE_VIOLATED; after
@@ -23,6 +26,7 @@
 ///    real time.
 /// Everything runs on its own threads; the constructor returns once serving.
 #pragma once
+#include <cstddef>
 #include <memory>
 #include <ostream>
 #include <string>
@@ -35,9 +39,15 @@
 namespace robodance::robot {
 
 struct RosSimRobotConfig {
-  std::string node_name = "robodance_sim_robot";  ///< when this process has no node yet
-  std::string joint_states_topic = "/robot/joint_states";
-  std::string action_namespace = "/robot/limb";
+  /// The node, when this process has none yet: a fixed name (one robot per
+  /// namespace: a second one with the same name replaces the first, the ROS
+  /// way), renamed or put in a namespace by ros_args ("__name:=baxter2",
+  /// "__ns:=/robot2", remappings; ros_node.hpp).
+  std::string node_name = "robodance_sim_robot";
+  std::vector<std::string> ros_args;
+  /// Relative names resolve in the node's namespace: "/robot/..." by default.
+  std::string joint_states_topic = "robot/joint_states";
+  std::string action_namespace = "robot/limb";
   /// The servo model behind the joint states; "kinematic" is the one there is.
   std::string backend = "kinematic";
   double publish_hz = 100.0;  ///< /robot/joint_states rate
@@ -46,6 +56,9 @@ struct RosSimRobotConfig {
   ServoConfig servo;
   FollowerConfig follower;
   Seconds connect_timeout_s = 5.0;  ///< for the master
+  /// Goals of more points are refused (INVALID_GOAL): a running goal is held
+  /// in memory (about 1 kB a point), and a dance's goals have tens.
+  std::size_t max_goal_points = 10000;
 };
 
 /// What became of one goal, for tests and benchmarks. Times are ROS time [s].
@@ -92,7 +105,8 @@ class RosSimRobot {
 };
 
 /// `robodance sim-robot`: a RosSimRobot of Baxter that serves until SIGINT or
-/// SIGTERM. Says where it serves on `log` once ready. `q0` as above.
+/// SIGTERM. Says where it serves on `log` once ready. `q0` as above. Throws
+/// Error when ROS shuts the node down (another node took its name).
 void run_sim_robot(const RosSimRobotConfig& cfg, std::ostream& log, JointVector q0 = {});
 
 }  // namespace robodance::robot

@@ -82,6 +82,7 @@ struct RosBackend::Impl {
   std::string state_problem;  // the first bad state, "" while none
   std::string state_publisher;  // who sends the arm's joints (the first sender)
   double last_stamp_s = 0.0;
+  long skipped_states = 0;  // messages naming no arm joint since the last good state
   std::string topic;  // joint_states_topic, resolved
 
   // Master liveness, written by the master thread.
@@ -123,7 +124,10 @@ struct RosBackend::Impl {
     if (!state_problem.empty()) return;  // the first problem is the fault; nothing after it counts
     auto bad = [&](const std::string& why) { state_problem = topic + ": " + why; };
     const auto outcome = reader.read(model, msg, q_scratch);
-    if (outcome == ros_bridge::JointStateReader::Outcome::skipped) return;
+    if (outcome == ros_bridge::JointStateReader::Outcome::skipped) {
+      ++skipped_states;
+      return;
+    }
     if (outcome == ros_bridge::JointStateReader::Outcome::bad) return bad(reader.problem());
     const std::string& from = event.getPublisherName();
     if (state_publisher.empty()) state_publisher = from;
@@ -138,6 +142,7 @@ struct RosBackend::Impl {
     if (stamp < last_stamp_s)
       return bad("stamps went back " + fmt(last_stamp_s - stamp, 4) + " s (out of order)");
     last_stamp_s = stamp;
+    skipped_states = 0;
     q_latest = q_scratch;
     have_state = true;
     state_time = SteadyClock::now();
@@ -199,10 +204,15 @@ struct RosBackend::Impl {
       return "ROS shut this node (" + ros_bridge::node_name() + ") down (did another node take its name?)";
     if (monitoring) {
       double age;
+      long skipped;
       {
         std::lock_guard<std::mutex> lock(state_mutex);
         age = have_state ? seconds_since(state_time) : 0.0;
+        skipped = skipped_states;
       }
+      if (age > cfg.state_timeout_s && skipped > 0)
+        return topic + ": no state naming the arm joints for " + fmt(age, 2) + " s (" + std::to_string(skipped) +
+               " messages named none of them)";
       if (age > cfg.state_timeout_s)
         return topic + " silent for " + fmt(age, 2) + " s (the robot stopped reporting)";
       const double master_age = steady_now() - master_ok_s.load();

@@ -45,6 +45,9 @@ foreach(src ${ROBODANCE_TESTS})
     if(short STREQUAL "learn")  # learning over ROS vs the kinematic backend
       target_link_libraries(${target} PRIVATE robodance_learn)
     endif()
+    if(short STREQUAL "names")  # ROS arguments through the command line
+      add_dependencies(${target} robodance)
+    endif()
     if(short STREQUAL "live")  # the live dancer over ROS: no ROS header, the project's C++20
       target_link_libraries(${target} PRIVATE robodance_dance)
       set_target_properties(${target} PROPERTIES CXX_STANDARD 20)

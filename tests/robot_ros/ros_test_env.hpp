@@ -207,13 +207,25 @@ inline std::vector<robot::JointVector> dance(const robot::Model& model, const ro
   return moves;
 }
 
-/// The simulated robot in a child process (this executable, see the top).
+/// Words of `s`, split at spaces.
+inline std::vector<std::string> words(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string w; in >> w;) out.push_back(w);
+  return out;
+}
+
+/// The simulated robot in a child process (this executable, see the top):
+/// its topics under `ns` (empty: the default names, relative to the node's
+/// namespace), with ROS arguments `ros_args` ("__name:=x __ns:=/y").
 class SimChild {
  public:
-  explicit SimChild(const std::string& ns) {
+  explicit SimChild(const std::string& ns, const std::string& ros_args = "") {
     ::setenv("ROBODANCE_TEST_SIM_CHILD", ns.c_str(), 1);
+    ::setenv("ROBODANCE_TEST_SIM_ARGS", ros_args.c_str(), 1);
     pid_ = spawn({"/proc/self/exe", "--gtest_filter=-*"});
     ::unsetenv("ROBODANCE_TEST_SIM_CHILD");
+    ::unsetenv("ROBODANCE_TEST_SIM_ARGS");
   }
   ~SimChild() { stop(SIGTERM); }
   bool running() const { return pid_ > 0; }
@@ -231,8 +243,9 @@ inline bool run_sim_child_if_asked() {
   const char* ns = std::getenv("ROBODANCE_TEST_SIM_CHILD");
   if (!ns) return false;
   try {
-    const robot::Model model = robot::baxter();
-    robot::run_sim_robot(sim_config(ns), std::cerr, pose(robot::baxter_poses(), "home").q);
+    robot::RosSimRobotConfig cfg = *ns ? sim_config(ns) : robot::RosSimRobotConfig{};
+    if (const char* args = std::getenv("ROBODANCE_TEST_SIM_ARGS")) cfg.ros_args = words(args);
+    robot::run_sim_robot(cfg, std::cerr, pose(robot::baxter_poses(), "home").q);
   } catch (const std::exception& e) {
     std::cerr << "sim child: " << e.what() << "\n";
     std::_Exit(1);

@@ -55,6 +55,13 @@ void ensure_node(const std::string& name, bool anonymous, const std::vector<std:
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   ros::start();
+  // roscpp's rosout logger reads this parameter at the first message, and
+  // the read subscribes to it at the master, which counts as registering the
+  // node: a node replaced by another of its name then logs "Shutdown request
+  // received", re-registers and replaces the replacement, and both end.
+  // Read once now, the parameter is cached and later reads register nothing.
+  bool unused = false;
+  ros::param::getCached("/rosout_disable_topics_generation", unused);
   g_started = true;
 }
 

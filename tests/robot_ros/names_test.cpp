@@ -151,16 +151,21 @@ TEST_F(RosNames, TheCommandLineRenamesTheSimRobot) {
 TEST_F(RosNames, ASecondSimRobotOfTheSameNameReplacesTheFirstWhichSaysSo) {
   ros_bridge::ensure_node("names_test", true, {}, 5.0);
   const std::string err = ::testing::TempDir() + "first.err";
-  test::ChildProcess first({ROBODANCE_CLI, "sim-robot", "__ns:=/dup"}, "", err);
+  const std::string out = ::testing::TempDir() + "first.out";
+  test::ChildProcess first({ROBODANCE_CLI, "sim-robot", "__ns:=/dup"}, out, err);
+  // Serving, i.e. done registering: two nodes of one name that register at
+  // once take turns replacing each other at the master, and both end.
+  ASSERT_TRUE(test::wait_until([&] { return slurp(out).find("serving") != std::string::npos; }, 10.0));
   ASSERT_TRUE(test::wait_until([] { return has_node("/dup/robodance_sim_robot"); }, 10.0));
-  test::ChildProcess second({ROBODANCE_CLI, "sim-robot", "__ns:=/dup"});
+  const std::string err2 = ::testing::TempDir() + "second.err";
+  test::ChildProcess second({ROBODANCE_CLI, "sim-robot", "__ns:=/dup"}, "", err2);
   const auto status = first.wait(10.0);
   EXPECT_EQ(status, std::optional<int>(1));
   EXPECT_NE(slurp(err).find("robodance: sim-robot: ROS shut the node /dup/robodance_sim_robot down (another node "
                             "registered with its name?)"),
             std::string::npos)
       << slurp(err);
-  EXPECT_TRUE(second.running());
+  EXPECT_TRUE(second.running()) << slurp(err2);
   second.signal(SIGTERM);
   EXPECT_EQ(second.wait(10.0), std::optional<int>(0));
 }

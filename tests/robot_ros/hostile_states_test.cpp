@@ -246,4 +246,23 @@ TEST_F(RosHostileStates, AFloodOfStatesStarvesNothing) {
     for (int a = 0; a < kArms; ++a) EXPECT_LE(s.moves[m].start_lag_s[std::size_t(a)], 0.03) << "move " << m;
 }
 
+// A second robot publishing on the robot's topic (another process, with its
+// states remapped there): which one is the arm? A fault, before any move.
+TEST_F(RosHostileStates, ASecondPublisherOfTheArmJointsStopsTheRobot) {
+  start("/twopub");
+  const std::size_t goals = robot_->goals().size();
+  rt::SimChild other("", "__ns:=/other /other/robot/joint_states:=/twopub/joint_states");
+  ASSERT_TRUE(other.running());
+  const auto until = Clock::now() + std::chrono::seconds(10);
+  while (backend_->fault().empty() && Clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  const std::string fault = backend_->fault();
+  EXPECT_NE(fault.find("/twopub/joint_states: arm joints from "), std::string::npos) << fault;
+  EXPECT_NE(fault.find("/other/robodance_sim_robot"), std::string::npos) << fault;
+  EXPECT_NE(fault.find("(two robots on one topic?)"), std::string::npos) << fault;
+  std::size_t k = 0;
+  EXPECT_NE(dance(k), "");
+  EXPECT_EQ(k, 0u);
+  EXPECT_EQ(robot_->goals().size(), goals) << "a goal was sent after the fault";
+}
+
 }  // namespace

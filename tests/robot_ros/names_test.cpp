@@ -56,7 +56,9 @@ bool run_client_child_if_asked() {
   if (!ns) return false;
   std::string error;
   try {
-    RosBackend backend(baxter(), rt::backend_config(ns));
+    RosBackendConfig cfg = rt::backend_config(ns);
+    if (const char* args = std::getenv("ROBODANCE_TEST_CLIENT_ARGS")) cfg.ros_args = rt::words(args);
+    RosBackend backend(baxter(), cfg);
     std::cerr << "client child: node " << ros_bridge::node_name() << "\n";
     error = short_dance(backend, 3);
   } catch (const std::exception& e) {
@@ -168,6 +170,25 @@ TEST_F(RosNames, ASecondSimRobotOfTheSameNameReplacesTheFirstWhichSaysSo) {
   EXPECT_TRUE(second.running()) << slurp(err2);
   second.signal(SIGTERM);
   EXPECT_EQ(second.wait(10.0), std::optional<int>(0));
+}
+
+// Two clients given one name (__name:=dancer): the first is replaced, and
+// its dance stops saying so rather than as a lost robot.
+TEST_F(RosNames, AClientReplacedByOneOfItsNameSaysSo) {
+  rt::SimChild robot("", "__ns:=/c");
+  RosBackendConfig cfg = rt::backend_config("/c/robot");
+  cfg.ros_args = {"__name:=dancer"};
+  RosBackend backend(baxter(), cfg);
+  EXPECT_EQ(ros_bridge::node_name(), "/dancer");
+  backend.go_to(rt::pose(baxter_poses(), "home").q);
+  ::setenv("ROBODANCE_TEST_CLIENT_CHILD", "/c/robot", 1);
+  ::setenv("ROBODANCE_TEST_CLIENT_ARGS", "__name:=dancer", 1);
+  test::ChildProcess other({"/proc/self/exe", "--gtest_filter=-*"});
+  ::unsetenv("ROBODANCE_TEST_CLIENT_CHILD");
+  ::unsetenv("ROBODANCE_TEST_CLIENT_ARGS");
+  EXPECT_TRUE(test::wait_until([&] { return !backend.fault().empty(); }, 10.0));
+  EXPECT_EQ(backend.fault(), "ROS shut this node (/dancer) down (did another node take its name?)");
+  other.signal(SIGTERM);
 }
 
 }  // namespace

@@ -110,6 +110,26 @@ TEST_F(RosFaults, SilentJointStatesStopTheDance) {
   expect_stopped_for_good(goals);
 }
 
+// States that stopped 0.3 s before a move's goals go out (inside the 0.5 s
+// silence timeout): the move is not sent on them.
+TEST_F(RosFaults, GoalsAreNotSentOnStaleStates) {
+  start("/stale_send");
+  const double send_s = kFirstBeat_s + 2 * kMove_s - backend_->config().lead_s;  // the third move's goals
+  std::thread injector([&] {
+    std::this_thread::sleep_for(std::chrono::duration<double>(send_s - 0.3));
+    robot_->set_publishing(false);
+  });
+  std::size_t k = 0;
+  const std::string error = dance(k);
+  injector.join();
+  EXPECT_EQ(k, 2u);
+  EXPECT_NE(error.find("execute: the latest /stale_send/joint_states is 0.3"), std::string::npos) << error;
+  EXPECT_NE(error.find("s old (more than 0.20 s); nothing sent"), std::string::npos) << error;
+  const std::size_t goals = robot_->goals().size();
+  EXPECT_EQ(goals, 2u * (1 + 2));
+  expect_stopped_for_good(goals);
+}
+
 TEST_F(RosFaults, PathToleranceAbortStopsTheDance) {
   start("/jam");
   // Jam the joint that moves most in the second move, as it starts.

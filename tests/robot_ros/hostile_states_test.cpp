@@ -12,7 +12,6 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <functional>
 #include <limits>
 #include <thread>
@@ -37,13 +36,6 @@ constexpr double kFirstBeat_s = 0.4;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
-long rss_kb() {
-  std::ifstream f("/proc/self/status");
-  for (std::string line; std::getline(f, line);)
-    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
-  return -1;
-}
 
 using Corruption = std::function<void(sensor_msgs::JointState&)>;
 
@@ -222,10 +214,10 @@ TEST_F(RosHostileStates, UnknownNamesOnlyAreSkippedAndTheirSilenceNamed) {
 }
 
 // 10 kHz of good states through a whole dance: every move on time and
-// reached, and memory does not grow with the messages.
+// reached, and the heap does not grow with the messages.
 TEST_F(RosHostileStates, AFloodOfStatesStarvesNothing) {
   start("/flood", 1e-4);
-  const long rss0 = rss_kb();
+  const double heap0 = rt::heap_in_use_mb();
   const long published0 = published_;
   const auto t0 = Clock::now();
   std::size_t k = 0;
@@ -235,10 +227,10 @@ TEST_F(RosHostileStates, AFloodOfStatesStarvesNothing) {
     EXPECT_TRUE(r.reached[0] && r.reached[1]) << "move " << k;
   }
   const double rate = double(published_ - published0) / since(t0);
-  const long grown_kb = rss_kb() - rss0;
-  std::cout << "flood: " << rate << " states/s, RSS grew " << grown_kb << " kB\n";
+  const double grown_mb = rt::heap_in_use_mb() - heap0;
+  std::cout << "flood: " << rate << " states/s, heap in use grew " << grown_mb << " MB\n";
   EXPECT_GT(rate, 3000.0) << "the test did not flood";
-  EXPECT_LT(grown_kb, 20 * 1024);
+  EXPECT_LT(grown_mb, 2.0);
   EXPECT_TRUE(backend_->fault().empty()) << backend_->fault();
   const RosStats s = backend_->stats();
   EXPECT_EQ(s.late_starts, 0);

@@ -21,6 +21,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstddef>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -37,9 +38,34 @@
 #include "robodance/robot_ros/ros_backend.hpp"
 #include "robodance/sim_robot/ros_sim_robot.hpp"
 
+#if defined(__SANITIZE_ADDRESS__)
+#define ROBODANCE_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define ROBODANCE_TEST_ASAN 1
+#endif
+#endif
+#ifdef ROBODANCE_TEST_ASAN
+// The ASan runtime's (sanitizer/allocator_interface.h, not installed here).
+extern "C" std::size_t __sanitizer_get_current_allocated_bytes();
+#else
+#include <malloc.h>
+#endif
+
 extern char** environ;
 
 namespace robodance::test::ros {
+
+/// Bytes of heap in use now (not RSS: freed memory the allocator keeps, or
+/// ASan's quarantine, does not count).
+inline double heap_in_use_mb() {
+#ifdef ROBODANCE_TEST_ASAN
+  return double(__sanitizer_get_current_allocated_bytes()) / 1e6;
+#else
+  const struct mallinfo2 m = mallinfo2();
+  return double(m.uordblks + m.hblkhd) / 1e6;
+#endif
+}
 
 inline bool roscore_installed() {
   const char* path = std::getenv("PATH");

@@ -4,7 +4,6 @@
 // goal_check_test.cpp covers the rules one by one.
 #include <actionlib/client/simple_action_client.h>
 #include <gtest/gtest.h>
-#include <malloc.h>
 #include <ros/ros.h>
 
 #include <chrono>
@@ -172,10 +171,7 @@ TEST_F(SimGoals, GoalSizeIsBoundedAndABigGoalsMemoryIsReleased) {
     for (int k = 0; k < n; ++k) pts.emplace_back(0.5 + 1e-4 * k, q);
     return goal(pts);
   };
-  auto in_use = [] {
-    const struct mallinfo2 m = mallinfo2();
-    return double(m.uordblks + m.hblkhd) / 1e6;  // MB
-  };
+  auto in_use = [] { return rt::heap_in_use_mb(); };
   const double before = in_use();
   const Result big = run(many(100000));
   EXPECT_EQ(big.error_code, Result::INVALID_GOAL);

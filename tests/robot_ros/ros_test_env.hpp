@@ -21,6 +21,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstddef>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -37,9 +38,34 @@
 #include "robodance/robot_ros/ros_backend.hpp"
 #include "robodance/sim_robot/ros_sim_robot.hpp"
 
+#if defined(__SANITIZE_ADDRESS__)
+#define ROBODANCE_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define ROBODANCE_TEST_ASAN 1
+#endif
+#endif
+#ifdef ROBODANCE_TEST_ASAN
+// The ASan runtime's (sanitizer/allocator_interface.h, not installed here).
+extern "C" std::size_t __sanitizer_get_current_allocated_bytes();
+#else
+#include <malloc.h>
+#endif
+
 extern char** environ;
 
 namespace robodance::test::ros {
+
+/// Bytes of heap in use now (not RSS: freed memory the allocator keeps, or
+/// ASan's quarantine, does not count).
+inline double heap_in_use_mb() {
+#ifdef ROBODANCE_TEST_ASAN
+  return double(__sanitizer_get_current_allocated_bytes()) / 1e6;
+#else
+  const struct mallinfo2 m = mallinfo2();
+  return double(m.uordblks + m.hblkhd) / 1e6;
+#endif
+}
 
 inline bool roscore_installed() {
   const char* path = std::getenv("PATH");
@@ -207,13 +233,25 @@ inline std::vector<robot::JointVector> dance(const robot::Model& model, const ro
   return moves;
 }
 
-/// The simulated robot in a child process (this executable, see the top).
+/// Words of `s`, split at spaces.
+inline std::vector<std::string> words(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string w; in >> w;) out.push_back(w);
+  return out;
+}
+
+/// The simulated robot in a child process (this executable, see the top):
+/// its topics under `ns` (empty: the default names, relative to the node's
+/// namespace), with ROS arguments `ros_args` ("__name:=x __ns:=/y").
 class SimChild {
  public:
-  explicit SimChild(const std::string& ns) {
+  explicit SimChild(const std::string& ns, const std::string& ros_args = "") {
     ::setenv("ROBODANCE_TEST_SIM_CHILD", ns.c_str(), 1);
+    ::setenv("ROBODANCE_TEST_SIM_ARGS", ros_args.c_str(), 1);
     pid_ = spawn({"/proc/self/exe", "--gtest_filter=-*"});
     ::unsetenv("ROBODANCE_TEST_SIM_CHILD");
+    ::unsetenv("ROBODANCE_TEST_SIM_ARGS");
   }
   ~SimChild() { stop(SIGTERM); }
   bool running() const { return pid_ > 0; }
@@ -231,8 +269,9 @@ inline bool run_sim_child_if_asked() {
   const char* ns = std::getenv("ROBODANCE_TEST_SIM_CHILD");
   if (!ns) return false;
   try {
-    const robot::Model model = robot::baxter();
-    robot::run_sim_robot(sim_config(ns), std::cerr, pose(robot::baxter_poses(), "home").q);
+    robot::RosSimRobotConfig cfg = *ns ? sim_config(ns) : robot::RosSimRobotConfig{};
+    if (const char* args = std::getenv("ROBODANCE_TEST_SIM_ARGS")) cfg.ros_args = words(args);
+    robot::run_sim_robot(cfg, std::cerr, pose(robot::baxter_poses(), "home").q);
   } catch (const std::exception& e) {
     std::cerr << "sim child: " << e.what() << "\n";
     std::_Exit(1);

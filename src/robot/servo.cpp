@@ -5,6 +5,7 @@
 
 #include "robodance/error.hpp"
 #include "robodance/util/check.hpp"
+#include "target_clones.hpp"
 
 namespace robodance::robot {
 namespace {
@@ -25,7 +26,7 @@ constexpr double kSnapRadPerS = 1e-6;
 /// AVX2 a clone runs four: the same operations without FMA (not enabled here,
 /// and ISO C++ does not contract a*b+c), so its results are bit-identical.
 template <bool kRoots>
-int servo_law(int n, double kp, double dt, const double* __restrict q, const double* __restrict qd,
+[[gnu::always_inline]] inline int servo_law(int n, double kp, double dt, const double* __restrict q, const double* __restrict qd,
               double* __restrict q_out, double* __restrict qd_out, const double* __restrict rr,
               const double* __restrict ff, const double* __restrict am, const double* __restrict vm,
               const double* __restrict lo, const double* __restrict hi, const double* __restrict tol,
@@ -78,8 +79,6 @@ int servo_law(int n, double kp, double dt, const double* __restrict q, const dou
   return int(outside);
 }
 
-}  // namespace
-
 /// Most of a learning move's cost is this step, and most of that was three
 /// square roots per joint that seldom decide anything: the braking curve
 /// sqrt(2 a |e|) only far from the command, the limit braking sqrt(2 a room)
@@ -87,7 +86,12 @@ int servo_law(int n, double kp, double dt, const double* __restrict q, const dou
 /// knows (conservatively) whether one would have mattered; only then is the
 /// step taken again with every root. Bit-identical to always taking them:
 /// where a root is skipped, the min it enters provably returns its other argument.
-[[gnu::target_clones("avx2", "default"), gnu::flatten]] int detail::servo_joints(
+///
+/// The clones are of a function of this file's own: clang accepts
+/// target_clones only on a function's first declaration (not on one that
+/// servo.hpp declares and its inline step() uses), and not beside flatten
+/// (hence servo_law's always_inline).
+[[ROBODANCE_TARGET_CLONES]] int servo_joints_cloned(
     int n, double kp, double dt, const double* __restrict q, const double* __restrict qd, double* __restrict q_out,
     double* __restrict qd_out, const double* __restrict rr, const double* __restrict ff,
     const double* __restrict am, const double* __restrict vm, const double* __restrict lo,
@@ -96,6 +100,14 @@ int servo_law(int n, double kp, double dt, const double* __restrict q, const dou
   const int outside = servo_law<false>(n, kp, dt, q, qd, q_out, qd_out, rr, ff, am, vm, lo, hi, tol, &roots);
   if (!roots) return outside;
   return servo_law<true>(n, kp, dt, q, qd, q_out, qd_out, rr, ff, am, vm, lo, hi, tol, nullptr);
+}
+
+}  // namespace
+
+int detail::servo_joints(int n, double kp, double dt, const double* q, const double* qd, double* q_out,
+                         double* qd_out, const double* rr, const double* ff, const double* am, const double* vm,
+                         const double* lo, const double* hi, const double* tol) {
+  return servo_joints_cloned(n, kp, dt, q, qd, q_out, qd_out, rr, ff, am, vm, lo, hi, tol);
 }
 
 

@@ -6,6 +6,7 @@
 
 #include "robodance/error.hpp"
 #include "robodance/util/check.hpp"
+#include "target_clones.hpp"
 
 namespace robodance::robot {
 namespace {
@@ -24,7 +25,7 @@ constexpr double kTickEpsilon = 1e-9;
 /// run-time alias checks. The clone does the same operations: AVX2 without
 /// FMA (not enabled here, and ISO C++ does not contract a*b+c), so its
 /// results are bit-identical to the default's.
-[[gnu::target_clones("avx2", "default")]] void eval_segment(std::size_t m, double u, double inv_span,
+[[ROBODANCE_TARGET_CLONES]] void eval_segment(std::size_t m, double u, double inv_span,
                                                              const double* __restrict c,
                                                              const double* __restrict cv, double* __restrict q,
                                                              double* __restrict qdot) {

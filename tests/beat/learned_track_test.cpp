@@ -115,7 +115,8 @@ TEST(LearnedTracker, AnnouncesTheBeatsOfADrumPatternBeforeTheySound) {
 }
 
 TEST(LearnedTracker, RefusesAModelThatLooksAhead) {
-  EXPECT_THROW(LearnedTracker(BeatNetwork::load_default()), Error);
+  // Braces: with parentheses clang reads a declaration of a variable named BeatNetwork::load_default.
+  EXPECT_THROW(LearnedTracker{BeatNetwork::load_default()}, Error);
 }
 
 }  // namespace

@@ -25,7 +25,18 @@
 #include "robodance/beat/stft.hpp"
 #include "support/test_support.hpp"
 
-#if defined(__SANITIZE_ADDRESS__)
+// AddressSanitizer owns malloc (glibc's beneath it crashes): operator new is
+// counted alone. ThreadSanitizer owns malloc and, in clang's static runtime,
+// operator new too (a second definition fails to link): nothing is counted
+// and the tests skip.
+#if defined(__SANITIZE_THREAD__)
+#define ROBODANCE_COUNT_NOTHING 1
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define ROBODANCE_COUNT_NOTHING 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(ROBODANCE_COUNT_NOTHING)
 #define ROBODANCE_COUNT_MALLOC 0
 #elif defined(__has_feature)
 #if __has_feature(address_sanitizer)
@@ -81,7 +92,7 @@ int posix_memalign(void** p, std::size_t a, std::size_t n) noexcept {
 void free(void* p) noexcept { __libc_free(p); }
 }
 // operator new goes through malloc (counted there).
-#else
+#elif !defined(ROBODANCE_COUNT_NOTHING)
 void* operator new(std::size_t n) {
   count();
   if (void* p = std::malloc(n ? n : 1)) return p;
@@ -106,6 +117,13 @@ void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::f
 
 namespace robodance {
 namespace {
+
+#ifdef ROBODANCE_COUNT_NOTHING
+class NoCounter : public ::testing::Environment {
+  void SetUp() override { GTEST_SKIP() << "ThreadSanitizer owns malloc and operator new: no allocation can be counted"; }
+};
+[[maybe_unused]] const auto* const kNoCounter = ::testing::AddGlobalTestEnvironment(new NoCounter);
+#endif
 
 // The allocations `f` makes on this thread.
 template <class F>

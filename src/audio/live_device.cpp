@@ -2,7 +2,9 @@
 #include <portaudio.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
+#include <thread>
 
 #include "portaudio_util.hpp"
 #include "robodance/audio/live_input.hpp"
@@ -48,7 +50,12 @@ class DeviceSource final : public PushSource {
       // server never does, and Pa_CloseStream / Pa_Terminate stop open
       // streams first. The stream (and PortAudio) are left as they are: the
       // callback cannot run again, and this only happens on the way out
-      // after the device was lost.
+      // after the device was lost. Only a callback already running may
+      // still be under way (the host marks the stream inactive from another
+      // thread than the one that calls back): it is waited for before the
+      // ring it pushes into goes.
+      closing_.store(true);
+      while (in_callback_.load() != 0) std::this_thread::yield();
       pa_->abandon();
       return;
     }
@@ -71,8 +78,15 @@ class DeviceSource final : public PushSource {
   static int callback(const void* input, void*, unsigned long frames, const PaStreamCallbackTimeInfo*,
                       PaStreamCallbackFlags flags, void* self) {
     auto* s = static_cast<DeviceSource*>(self);
-    if (flags & paInputOverflow) s->count_device_overflow();
-    if (input) s->push({static_cast<const float*>(input), frames * std::size_t(s->format_.channels)});
+    // Counted in before closing_ is read (both sequentially consistent): the
+    // destructor either sees this callback running and waits, or it has set
+    // closing_ first and this one touches nothing.
+    s->in_callback_.fetch_add(1);
+    if (!s->closing_.load()) {
+      if (flags & paInputOverflow) s->count_device_overflow();
+      if (input) s->push({static_cast<const float*>(input), frames * std::size_t(s->format_.channels)});
+    }
+    s->in_callback_.fetch_sub(1);  // the last touch of *s
     return paContinue;
   }
   static void finished(void* self) { static_cast<DeviceSource*>(self)->stopped_.store(true); }
@@ -87,6 +101,8 @@ class DeviceSource final : public PushSource {
   std::unique_ptr<pa::Session> pa_;
   PaStream* stream_ = nullptr;
   std::atomic<bool> stopped_{false};
+  std::atomic<bool> closing_{false};  ///< the destructor abandons the stream: callbacks push nothing more
+  std::atomic<int> in_callback_{0};   ///< callbacks running now (0 or 1)
 };
 
 }  // namespace

@@ -14,9 +14,11 @@ if [ "$preset" = tsan ]; then
   # What runs more than one thread: the live audio path (the capture ring,
   # pipes, a file played at speed, JACK, playback), the live dancer and its
   # thread, the live commands, the learner's path prefetch and PathMemo.
-  # The rest of the suite is single-threaded, and 5-15x slower under TSan.
+  # The rest of the suite is single-threaded.
+  # (cli.Cli.ALiveSessionLogRendersToAVideo is left out: its live part is the
+  # others', and its video is Mesa's threads, uninstrumented.)
   threaded='^(audio\.(PushSource|Pipe|PipeWav|FileAtSpeed|Device|JackDevice|Playback)\.'
-  threaded+='|dance\.(LiveDance|LiveSession)\.|cli\.Cli\.[A-Za-z]*Live|cli\.LiveJack\.'
+  threaded+='|dance\.(LiveDance|LiveSession)\.|cli\.Cli\.Live|cli\.LiveJack\.'
   threaded+='|learn\.Learn\.|robot\.PathMemo\.)'
   ctest --preset tsan -R "$threaded"
   # The ROS backend, the simulated robot's servo thread and their callbacks,

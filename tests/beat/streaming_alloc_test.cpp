@@ -50,7 +50,7 @@
 namespace {
 thread_local bool t_counting = false;
 thread_local long t_allocations = 0;
-inline void count() {
+[[maybe_unused]] inline void count() {  // unused under ThreadSanitizer
   if (t_counting) ++t_allocations;
 }
 }  // namespace
@@ -118,12 +118,14 @@ void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::f
 namespace robodance {
 namespace {
 
+class StreamingAllocations : public ::testing::Test {
+ protected:
+  void SetUp() override {
 #ifdef ROBODANCE_COUNT_NOTHING
-class NoCounter : public ::testing::Environment {
-  void SetUp() override { GTEST_SKIP() << "ThreadSanitizer owns malloc and operator new: no allocation can be counted"; }
-};
-[[maybe_unused]] const auto* const kNoCounter = ::testing::AddGlobalTestEnvironment(new NoCounter);
+    GTEST_SKIP() << "ThreadSanitizer owns malloc and operator new: no allocation can be counted";
 #endif
+  }
+};
 
 // The allocations `f` makes on this thread.
 template <class F>
@@ -161,14 +163,14 @@ long pushes(int hop, Push push, double warm_s = 5.0) {
   });
 }
 
-TEST(StreamingAllocations, TheCounterSeesAnAllocation) {
+TEST_F(StreamingAllocations, TheCounterSeesAnAllocation) {
   EXPECT_GE(allocations([] { auto p = std::make_unique<std::vector<int>>(100); }), 1);
 #if ROBODANCE_COUNT_MALLOC
   EXPECT_GE(allocations([] { std::free(std::malloc(64)); }), 1);
 #endif
 }
 
-TEST(StreamingAllocations, StftAndOnset) {
+TEST_F(StreamingAllocations, StftAndOnset) {
   beat::Stft stft;
   beat::ComplexDomainOnset onset;
   float sum = 0.0f;
@@ -176,7 +178,7 @@ TEST(StreamingAllocations, StftAndOnset) {
   EXPECT_GT(sum, 0.0f);
 }
 
-TEST(StreamingAllocations, DaviesTracker) {
+TEST_F(StreamingAllocations, DaviesTracker) {
   beat::DaviesTracker t;
   std::size_t beats = 0;
   EXPECT_EQ(pushes(512, [&](std::span<const float> h) { beats += t.push_audio(h).size(); }), 0);
@@ -188,7 +190,7 @@ TEST(StreamingAllocations, DaviesTracker) {
             0);
 }
 
-TEST(StreamingAllocations, MultifeatureOnsetAfterReserve) {
+TEST_F(StreamingAllocations, MultifeatureOnsetAfterReserve) {
   const beat::MultifeatureConfig cfg;
   beat::MultifeatureOnset onset(cfg);
   onset.reserve(std::size_t(20.0 * cfg.frame_rate_hz()) + 16);
@@ -196,7 +198,7 @@ TEST(StreamingAllocations, MultifeatureOnsetAfterReserve) {
   EXPECT_GT(onset.features().frames(), 1000u);
 }
 
-TEST(StreamingAllocations, LearnedPieces) {
+TEST_F(StreamingAllocations, LearnedPieces) {
   const auto net = beat::BeatNetwork::load_default_causal();
   beat::LogSpectrogram spec;
   beat::BeatNetworkStream stream(net);
@@ -213,14 +215,14 @@ TEST(StreamingAllocations, LearnedPieces) {
   EXPECT_GT(filter.bpm(), 0.0);
 }
 
-TEST(StreamingAllocations, LearnedTracker) {
+TEST_F(StreamingAllocations, LearnedTracker) {
   beat::LearnedTracker t(beat::BeatNetwork::load_default_causal());
   std::size_t beats = 0;
   EXPECT_EQ(pushes(t.hop(), [&](std::span<const float> h) { beats += t.push_audio(h).size(); }), 0);
   EXPECT_GT(beats, 10u);
 }
 
-TEST(StreamingAllocations, MonoConverter) {
+TEST_F(StreamingAllocations, MonoConverter) {
   for (int rate : {44100, 48000}) {
     audio::MonoConverter c("test", rate, 2, 44100, 512);
     std::vector<float> block(2 * 512, 0.25f);
@@ -235,7 +237,7 @@ TEST(StreamingAllocations, MonoConverter) {
   }
 }
 
-TEST(StreamingAllocations, PushSourcePush) {
+TEST_F(StreamingAllocations, PushSourcePush) {
   audio::PushSource src({"test", "push", 44100, 2, "float"}, audio::LiveConfig{.buffer_s = 1.0});
   std::vector<float> block(2 * 512, 0.1f);
   src.push(block);
@@ -248,7 +250,7 @@ TEST(StreamingAllocations, PushSourcePush) {
   src.set_warning_handler([](const std::string&) {});
 }
 
-TEST(StreamingAllocations, MonoStreamNext) {
+TEST_F(StreamingAllocations, MonoStreamNext) {
   test::TempDir dir;
   for (int rate : {44100, 48000}) {
     const std::string path = dir.file("music" + std::to_string(rate) + ".wav");

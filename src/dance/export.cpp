@@ -79,10 +79,12 @@ void write_choreography(const Choreography& c, const std::string& path) {
   util::write_text_atomic(path, out.str());
 }
 
-Choreography read_choreography(const std::string& path) {
+Choreography read_choreography(const std::string& path) { return parse_choreography(read_file(path), path); }
+
+Choreography parse_choreography(const std::string& text, const std::string& path) {
   ojson j;
   try {
-    j = ojson::parse(read_file(path));
+    j = ojson::parse(text);
   } catch (const ojson::parse_error& e) {
     throw Error(path, "not a JSON choreography (parse error at byte " + std::to_string(e.byte) + ")");
   } catch (const ojson::exception& e) {

@@ -7,6 +7,7 @@
 #include <ctime>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "robodance/dance/clip.hpp"
@@ -234,22 +235,24 @@ void LiveLogWriter::on_warning(Seconds at_s, const std::string& message) { line(
 void LiveLogWriter::on_end(Seconds at_s) { line(json_end(at_s, beats_, moves_)); }
 
 LiveLog read_live_log(const std::string& path) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path, "cannot open the session log");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw Error(path, "read error");
+  return parse_live_log(text.str(), path);
+}
+
+LiveLog parse_live_log(const std::string& content, const std::string& path) {
   LiveLog log;
-  std::string text;
   std::vector<std::string> lines;
-  while (std::getline(in, text)) lines.push_back(text);
+  {
+    std::istringstream in(content);
+    for (std::string text; std::getline(in, text);) lines.push_back(text);
+  }
   // A line is complete once its newline is written; a file not ending in one
   // was cut off mid-line.
-  in.clear();
-  in.seekg(0, std::ios::end);
-  const auto size = in.tellg();
-  bool last_complete = true;
-  if (size > 0) {
-    in.seekg(-1, std::ios::end);
-    last_complete = in.get() == '\n';
-  }
+  const bool last_complete = content.empty() || content.back() == '\n';
   for (std::size_t n = 0; n < lines.size(); ++n) {
     const std::string& l = lines[n];
     if (l.empty()) continue;

@@ -180,10 +180,12 @@ void save_json(const QTable& table, const std::string& path) {
   util::write_text_atomic(path, out.str());
 }
 
-QTable load_json(const std::string& path) {
+QTable load_json(const std::string& path) { return parse_json(read_file(path), path); }
+
+QTable parse_json(const std::string& text, const std::string& path) {
   json j;
   try {
-    j = json::parse(read_file(path));
+    j = json::parse(text);
   } catch (const json::parse_error& e) {
     throw Error(path, "not a JSON Q table (parse error at byte " + std::to_string(e.byte) + ")");
   } catch (const json::exception& e) {  // e.g. a number too large for a double
@@ -280,8 +282,10 @@ void save_csv(const QTable& table, const std::string& path) {
   util::write_text_atomic(path, out.str());
 }
 
-QTable load_csv(const std::string& path) {
-  std::istringstream in(read_file(path));
+QTable load_csv(const std::string& path) { return parse_csv(read_file(path), path); }
+
+QTable parse_csv(const std::string& text, const std::string& path) {
+  std::istringstream in(text);
   std::string line;
   int line_no = 0;
   auto next_line = [&]() -> bool {

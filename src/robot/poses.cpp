@@ -122,6 +122,10 @@ std::string PoseSet::fingerprint() const {
 PoseSet load_poses(const std::string& path, const Model& model, const CollisionConfig& cfg) {
   std::ifstream in(path);
   if (!in) throw Error(path, "cannot open the pose file");
+  return read_poses(in, path, model, cfg);
+}
+
+PoseSet read_poses(std::istream& in, const std::string& path, const Model& model, const CollisionConfig& cfg) {
   PoseSet set;
   std::vector<int> lines;
   std::string raw;

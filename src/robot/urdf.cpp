@@ -272,11 +272,15 @@ Model load_urdf(const std::string& path, const UrdfArms& arms) {
   if (!in) throw Error(path, "cannot open the URDF file");
   std::stringstream xml;
   xml << in.rdbuf();
+  return parse_urdf(xml.str(), path, arms);
+}
+
+Model parse_urdf(const std::string& xml, const std::string& path, const UrdfArms& arms) {
   urdf::ModelInterfaceSharedPtr urdf;
   std::string why;
   {
     FirstError capture;
-    urdf = urdf::parseURDF(xml.str());
+    urdf = urdf::parseURDF(xml);
     why = capture.first;
   }
   if (!urdf) throw Error(path, "not a valid URDF (" + (why.empty() ? "urdfdom could not parse it" : "urdfdom: " + why) + ")");

@@ -96,6 +96,8 @@ struct Activations {
 class BeatNetwork {
  public:
   static std::shared_ptr<const BeatNetwork> load(const std::string& path);
+  /// load() of a file's bytes already in memory; `name` stands for the file in errors.
+  static std::shared_ptr<const BeatNetwork> load_bytes(const std::string& name, std::span<const unsigned char> bytes);
   /// The shipped model: the file $ROBODANCE_BEAT_MODEL names, else the
   /// weights compiled into the library from data/beat_tcn.rdnn. Loaded once.
   static std::shared_ptr<const BeatNetwork> load_default();

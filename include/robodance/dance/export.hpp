@@ -26,6 +26,8 @@ void write_choreography(const Choreography& c, const std::string& path);
 /// Error("PATH: problem") for a file that is not one: not JSON, a move
 /// without its five fields, end before start, moves out of order.
 Choreography read_choreography(const std::string& path);
+/// read_choreography() of a file's text already in memory; `name` stands for the file in errors.
+Choreography parse_choreography(const std::string& text, const std::string& name);
 
 /// Throws Error when the choreography has no trace (recording was off).
 void write_trajectory_csv(const Choreography& c, const std::string& path);

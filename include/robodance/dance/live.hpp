@@ -376,6 +376,8 @@ struct LiveLog {
 };
 /// Throws Error("PATH:LINE: ...") on a malformed line other than a cut-off last one.
 LiveLog read_live_log(const std::string& path);
+/// read_live_log() of a file's text already in memory; `name` stands for the file in errors.
+LiveLog parse_live_log(const std::string& text, const std::string& name);
 
 /// What render_video() draws for a logged session: the moves' recorded traces
 /// (LiveDanceConfig::record_hz), every beat, the poses and the last tempo.

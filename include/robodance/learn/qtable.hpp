@@ -87,6 +87,10 @@ void save_json(const QTable& table, const std::string& path);
 QTable load_json(const std::string& path);
 void save_csv(const QTable& table, const std::string& path);
 QTable load_csv(const std::string& path);
+/// load_json() / load_csv() of a file's text already in memory; `name` stands
+/// for the file in errors.
+QTable parse_json(const std::string& text, const std::string& name);
+QTable parse_csv(const std::string& text, const std::string& name);
 /// By extension: ".csv" is CSV, anything else JSON.
 void save_qtable(const QTable& table, const std::string& path);
 /// Loads (by extension) and checks that the table was made for `poses`.

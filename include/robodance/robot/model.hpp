@@ -161,5 +161,8 @@ struct UrdfArms {
   double default_velocity_rad_s = 1.0;
 };
 Model load_urdf(const std::string& path, const UrdfArms& arms);
+/// load_urdf() of a file's XML already in memory; `path` names it in errors
+/// and is where relative and package:// mesh paths are looked up from.
+Model parse_urdf(const std::string& xml, const std::string& path, const UrdfArms& arms);
 
 }  // namespace robodance::robot

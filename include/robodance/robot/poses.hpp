@@ -5,6 +5,7 @@
 ///     home: 0 -0.55 0 0.75 0 1.26 0  0 -0.55 0 0.75 0 1.26 0
 /// name, a colon, then model.nq() angles in radians (left arm s0..w2, right arm s0..w2).
 #pragma once
+#include <iosfwd>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,8 @@ struct PoseSet {
 /// names and angles, no collision at any pose. Throws Error("PATH:LINE: pose
 /// 'name' joint left_e1 = 2.9 is above its limit 2.618") and similar.
 PoseSet load_poses(const std::string& path, const Model& model, const CollisionConfig& cfg = {});
+/// load_poses() on a stream already open; `name` stands for the file in errors.
+PoseSet read_poses(std::istream& in, const std::string& name, const Model& model, const CollisionConfig& cfg = {});
 /// Same checks on poses already in memory (`origin` names them in errors).
 void validate_poses(const PoseSet& set, const Model& model, const std::string& origin, const CollisionConfig& cfg = {});
 /// The 21 poses the team designed for Baxter (also shipped as data/baxter_poses.txt).

@@ -194,6 +194,11 @@ std::shared_ptr<const BeatNetwork> BeatNetwork::load(const std::string& path) {
   return NetworkLoader::from_bytes(path, bytes.data(), bytes.size());
 }
 
+std::shared_ptr<const BeatNetwork> BeatNetwork::load_bytes(const std::string& name,
+                                                          std::span<const unsigned char> bytes) {
+  return NetworkLoader::from_bytes(name, bytes.data(), bytes.size());
+}
+
 std::shared_ptr<const BeatNetwork> load_network_bytes(const std::string& name, std::span<const unsigned char> bytes) {
   return NetworkLoader::from_bytes(name, bytes.data(), bytes.size());
 }

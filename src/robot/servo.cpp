@@ -87,7 +87,14 @@ int servo_law(int n, double kp, double dt, const double* __restrict q, const dou
 /// knows (conservatively) whether one would have mattered; only then is the
 /// step taken again with every root. Bit-identical to always taking them:
 /// where a root is skipped, the min it enters provably returns its other argument.
-[[gnu::target_clones("avx2", "default"), gnu::flatten]] int detail::servo_joints(
+#if defined(__clang__)
+// Clang wants target_clones on the first declaration (servo.hpp, seen by the
+// inline ServoLaw::step): its builds (fuzz) take the one default version.
+#define ROBODANCE_SERVO_CLONES
+#else
+#define ROBODANCE_SERVO_CLONES gnu::target_clones("avx2", "default"),
+#endif
+[[ROBODANCE_SERVO_CLONES gnu::flatten]] int detail::servo_joints(
     int n, double kp, double dt, const double* __restrict q, const double* __restrict qd, double* __restrict q_out,
     double* __restrict qd_out, const double* __restrict rr, const double* __restrict ff,
     const double* __restrict am, const double* __restrict vm, const double* __restrict lo,

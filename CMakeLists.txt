@@ -12,10 +12,13 @@ include(Dependencies)
 
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/robodance/version.hpp @ONLY)
 
+if(ROBODANCE_BUILD_TESTS OR ROBODANCE_FUZZ)
+  enable_testing()
+endif()
 add_subdirectory(src)
 add_subdirectory(train)
+add_subdirectory(fuzz)  # the harnesses; their libFuzzer targets only with ROBODANCE_FUZZ
 if(ROBODANCE_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()
 if(ROBODANCE_BUILD_BENCH)

@@ -4,6 +4,7 @@ option(ROBODANCE_BUILD_BENCH "Build the benchmarks" ON)
 option(ROBODANCE_BUILD_EXAMPLES "Build the example programs" ON)
 option(ROBODANCE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ROBODANCE_WERROR "Treat warnings as errors" OFF)
+option(ROBODANCE_FUZZ "Build the libFuzzer harnesses (fuzz/; clang only)" OFF)
 
 add_library(robodance_warnings INTERFACE)
 target_compile_options(robodance_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
@@ -16,5 +17,15 @@ add_compile_options(-fno-math-errno)
 
 if(ROBODANCE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# libFuzzer's coverage hooks and both sanitizers on everything; the harness
+# executables add -fsanitize=fuzzer, which links libFuzzer's main (fuzz/).
+if(ROBODANCE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "ROBODANCE_FUZZ needs clang (libFuzzer): configure with the fuzz preset")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()

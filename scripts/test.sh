@@ -14,3 +14,10 @@ ctest --preset "$preset" -E '^robot_ros\.'
 # deadlines (one at a time, RUN_SERIAL): a test that misses one because the
 # machine stalled is run again, up to twice more, and must then pass.
 ctest --preset "$preset" -R '^robot_ros\.' --repeat until-pass:3
+# After the release tests: a short run of every fuzz harness (fuzz/, ctest
+# fuzz.NAME, about 20 s each, two at a time) when clang-14 is there.
+if [ "$preset" = release ] && command -v clang++-14 >/dev/null; then
+  cmake --preset fuzz >/dev/null
+  cmake --build --preset fuzz
+  ctest --preset fuzz -j 2
+fi

@@ -123,6 +123,8 @@ Choreography parse_choreography(const std::string& text, const std::string& path
     if (!c.moves.empty() && d.start_s < c.moves.back().end_s - 1e-9) throw Error(where, "starts before the previous move ends");
     d.from = index_of(d.from_name);
     d.to = index_of(d.to_name);
+    if (m.contains("held") && !m["held"].is_boolean()) throw Error(where, "\"held\" must be true or false");
+    if (m.contains("fault") && !m["fault"].is_string()) throw Error(where, "\"fault\" must be a string");
     d.held = m.value("held", false);
     d.fault = m.value("fault", std::string());
     d.outcome = d.held ? learn::Outcome::refused

@@ -2,11 +2,14 @@
 // the session log (JSON Lines, appended and flushed per event), and the log
 // read back.
 #include <cerrno>
+#include <climits>
+#include <cstdint>
 #include <cmath>
 #include <cstring>
 #include <ctime>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <nlohmann/json.hpp>
 
@@ -41,6 +44,22 @@ robot::JointVector joints_of(const Json& a) {
   robot::JointVector q(Eigen::Index(a.size()));
   for (std::size_t i = 0; i < a.size(); ++i) q[Eigen::Index(i)] = a[i].get<double>();
   return q;
+}
+
+// A whole number of the log (a count, an index, a rate): nlohmann's get<int>()
+// of 1e300 is undefined behaviour and of 2^32 + 1 a silent 1. Absent: the
+// fallback, or an error when there is none.
+int whole(const Json& j, const char* key, const std::string& where, std::optional<int> fallback = std::nullopt) {
+  if (!j.contains(key)) {
+    if (fallback) return *fallback;
+    throw Error(where, std::string("no \"") + key + "\"");
+  }
+  const Json& v = j[key];
+  const bool fits = v.is_number_unsigned() ? v.get<std::uint64_t>() <= std::uint64_t(INT_MAX)
+                    : v.is_number_integer() ? v.get<std::int64_t>() >= INT_MIN && v.get<std::int64_t>() <= INT_MAX
+                                            : false;
+  if (!fits) throw Error(where, std::string("\"") + key + "\" is not a whole number of int's range");
+  return int(v.get<std::int64_t>());
 }
 
 std::string fmt(const char* f, double v) {
@@ -273,21 +292,21 @@ LiveLog parse_live_log(const std::string& content, const std::string& path) {
         const Json& h = j["session"];
         log.header.version = h.value("version", "");
         log.header.input = h.value("input", "");
-        log.header.sample_rate = h.value("sample_rate", 0);
+        log.header.sample_rate = whole(h, "sample_rate", where, 0);
         log.header.backend = h.value("backend", "");
-        log.header.beats_per_move = h.value("beats_per_move", 4);
+        log.header.beats_per_move = whole(h, "beats_per_move", where, 4);
         if (log.header.beats_per_move < 1) throw Error(where, "beats_per_move must be >= 1");
         log.header.started_unix_s = h.value("started", 0.0);
         for (const Json& p : h.value("poses", Json::array()))
           log.header.poses.push_back({p.at("name").get<std::string>(), joints_of(p.at("q"))});
       } else if (j.contains("move")) {
         LiveMove m;
-        m.index = j.at("move").get<int>();
+        m.index = whole(j, "move", where);
         m.start_s = j.at("start").get<double>();
         m.duration_s = j.at("duration").get<double>();
         m.beat_s = j.value("on_beat", m.start_s);
         m.bpm = j.value("bpm", 0.0);
-        m.band = j.value("band", -1);
+        m.band = whole(j, "band", where, -1);
         m.from_pose = j.value("from", "");
         m.to_pose = j.value("to", "");
         m.reward = j.value("reward", 0.0);
@@ -309,14 +328,14 @@ LiveLog parse_live_log(const std::string& content, const std::string& path) {
         t.from_bpm = j.value("from", 0.0);
         t.at_s = j.value("at", 0.0);
         t.state = j.value("state", "") == "context" ? beat::TrackerState::context : beat::TrackerState::general;
-        t.meter = j.value("meter", 0);
+        t.meter = whole(j, "meter", where, 0);
         log.tempo.push_back(t);
       } else if (j.contains("learned")) {
         LiveLearned x;
-        x.band = j.at("learned").get<int>();
+        x.band = whole(j, "learned", where);
         x.lower_bpm = j.value("lower_bpm", 0.0);
         x.upper_bpm = j.value("upper_bpm", 0.0);
-        x.moves = j.value("moves", 0);
+        x.moves = whole(j, "moves", where, 0);
         x.mean_reward = j.value("mean_reward", 0.0);
         x.took_ms = j.value("ms", 0.0);
         x.at_s = j.value("at", 0.0);

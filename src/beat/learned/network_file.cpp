@@ -11,6 +11,7 @@
 //   uint64    FNV-1a 64 of every byte before it
 //
 // train/export_weights.py writes it. Every check names the file and the fault.
+#include <climits>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -38,6 +39,13 @@ T read_le(const unsigned char* p) {
   T v;
   std::memcpy(&v, p, sizeof v);  // the machines robodance runs on are little-endian
   return v;
+}
+
+// nlohmann's get<int>() of 1e300 is undefined behaviour and of 2^32 + 1 a silent 1.
+bool fits_int(const nlohmann::json& v) {
+  if (v.is_number_unsigned()) return v.get<std::uint64_t>() <= std::uint64_t(INT_MAX);
+  if (v.is_number_integer()) return v.get<std::int64_t>() >= INT_MIN && v.get<std::int64_t>() <= INT_MAX;
+  return false;
 }
 
 struct Reader {
@@ -71,22 +79,27 @@ struct NetworkLoader {
     }
     auto net = std::shared_ptr<BeatNetwork>(new BeatNetwork());
     BeatNetwork::Weights& w = *net->w_;
+    auto whole = [&](const nlohmann::json& v, const char* key) {
+      if (!fits_int(v)) r.fail(std::string("beat network header: \"") + key + "\" is not a whole number of int's range");
+      return v.get<int>();
+    };
     try {
       if (h.at("arch").get<std::string>() != "tcn") r.fail("unknown network architecture '" + h.at("arch").get<std::string>() + "'");
       w.causal = h.at("causal").get<bool>();
-      w.bands = h.at("bands").get<int>();
-      w.channels = h.at("channels").get<int>();
-      w.kernel = h.at("kernel").get<int>();
-      w.input_kernel = h.at("input_kernel").get<int>();
-      w.dilations = h.at("dilations").get<std::vector<int>>();
+      w.bands = whole(h.at("bands"), "bands");
+      w.channels = whole(h.at("channels"), "channels");
+      w.kernel = whole(h.at("kernel"), "kernel");
+      w.input_kernel = whole(h.at("input_kernel"), "input_kernel");
+      if (!h.at("dilations").is_array()) r.fail("beat network header: \"dilations\" is not a list");
+      for (const auto& d : h.at("dilations")) w.dilations.push_back(whole(d, "dilations"));
       w.description = h.value("description", "");
       const auto& f = h.at("features");
-      w.features.sample_rate = f.at("sample_rate").get<int>();
-      w.features.frame = f.at("frame").get<int>();
-      w.features.hop = f.at("hop").get<int>();
+      w.features.sample_rate = whole(f.at("sample_rate"), "sample_rate");
+      w.features.frame = whole(f.at("frame"), "frame");
+      w.features.hop = whole(f.at("hop"), "hop");
       w.features.min_freq_hz = f.at("min_freq_hz").get<double>();
       w.features.max_freq_hz = f.at("max_freq_hz").get<double>();
-      w.features.bands_per_octave = f.at("bands_per_octave").get<int>();
+      w.features.bands_per_octave = whole(f.at("bands_per_octave"), "bands_per_octave");
       w.features.log_gain = f.at("log_gain").get<double>();
       if (h.at("outputs") != nlohmann::json({"beat", "downbeat"})) r.fail("network outputs must be [beat, downbeat]");
     } catch (const Error&) {
@@ -135,10 +148,11 @@ struct NetworkLoader {
                std::to_string(expect.size()));
       for (std::size_t i = 0; i < expect.size(); ++i) {
         const auto got_name = tensors[i].at(0).get<std::string>();
-        const auto got_shape = tensors[i].at(1).get<std::vector<int>>();
         if (got_name != expect[i].first) r.fail("beat network tensor " + std::to_string(i) + " is '" + got_name +
                                                 "', expected '" + expect[i].first + "'");
-        if (got_shape != expect[i].second) r.fail("beat network tensor '" + got_name + "' has the wrong shape");
+        // Compared as JSON: a dimension of 1e300 never becomes an int.
+        if (tensors[i].at(1) != nlohmann::json(expect[i].second))
+          r.fail("beat network tensor '" + got_name + "' has the wrong shape");
       }
     } catch (const Error&) {
       throw;

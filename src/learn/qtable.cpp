@@ -191,9 +191,11 @@ QTable parse_json(const std::string& text, const std::string& path) {
   } catch (const json::exception& e) {  // e.g. a number too large for a double
     throw Error(path, std::string("not a JSON Q table (") + e.what() + ")");
   }
-  if (!j.is_object() || j.value("format", std::string()) != kFormat)
+  // Compared as JSON: value("format", std::string()) throws on a number.
+  if (!j.is_object() || !j.contains("format") || j["format"] != kFormat)
     throw Error(path, std::string("not a Q table (no \"format\": \"") + kFormat + "\")");
-  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != kVersion)
+  // Compared as JSON: get<int>() would take 2^32 + 1 for version 1.
+  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"] != kVersion)
     throw Error(path, "unsupported Q table version (expected " + std::to_string(kVersion) + ")");
   if (!j.contains("poses") || !j["poses"].is_array()) throw Error(path, "no \"poses\" list");
   std::vector<std::string> names;
@@ -212,18 +214,23 @@ QTable parse_json(const std::string& text, const std::string& path) {
     if (!j["initial_value"].is_number()) throw Error(path, "\"initial_value\" is not a number");
     initial = j["initial_value"].get<double>();
   }
-  QTable t(names, fingerprint, std::isfinite(initial) ? initial : kInitialQ);
-  const int n = t.size();
+  const int n = int(names.size());
   if (!j.contains("values") || !j["values"].is_array()) throw Error(path, "no \"values\" table");
   const json& v = j["values"];
-  if (int(v.size()) != n)
+  if (v.size() != names.size())
     throw Error(path, "\"values\" has " + std::to_string(v.size()) + " rows, expected " + std::to_string(n) +
                           " (one per pose)");
+  // Every row's size before the n x n table is allocated: a short file
+  // naming many poses must not ask for gigabytes.
   for (int s = 0; s < n; ++s) {
     const json& row = v[std::size_t(s)];
-    if (!row.is_array() || int(row.size()) != n)
+    if (!row.is_array() || row.size() != names.size())
       throw Error(path, "row " + std::to_string(s) + " ('" + names[std::size_t(s)] + "') does not have " +
                             std::to_string(n) + " values");
+  }
+  QTable t(names, fingerprint, std::isfinite(initial) ? initial : kInitialQ);
+  for (int s = 0; s < n; ++s) {
+    const json& row = v[std::size_t(s)];
     for (int a = 0; a < n; ++a) {
       const json& x = row[std::size_t(a)];
       if (!x.is_number() || !std::isfinite(x.get<double>()))
@@ -301,6 +308,12 @@ QTable parse_csv(const std::string& text, const std::string& path) {
     throw Error(path + ":" + std::to_string(line_no), "not a Q table CSV (the header must start with 'state')");
   std::vector<std::string> names(header.begin() + 1, header.end());
   check_names(names, path + ":" + std::to_string(line_no));
+  // n rows of n values hold at least n * n commas: a short file naming many
+  // poses must not ask for an n x n table of gigabytes.
+  const auto commas = std::size_t(std::count(text.begin(), text.end(), ','));
+  if (!names.empty() && commas / names.size() < names.size())
+    throw Error(path, "too short for " + std::to_string(names.size()) + " rows of " + std::to_string(names.size()) +
+                          " values");
   QTable t(names, "", kInitialQ);
   const int n = t.size();
   int s = 0;

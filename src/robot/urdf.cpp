@@ -280,7 +280,13 @@ Model parse_urdf(const std::string& xml, const std::string& path, const UrdfArms
   std::string why;
   {
     FirstError capture;
-    urdf = urdf::parseURDF(xml);
+    // TinyXML 2.6 (under urdfdom) steps over a UTF-8 lead byte's whole
+    // sequence, so one in the last 3 bytes carries it past the terminating
+    // NUL and reads on (a fuzzer found it). NUL padding keeps the C string
+    // the same and the over-read inside our buffer, where it stops at once.
+    std::string padded = xml;
+    padded.append(8, '\0');
+    urdf = urdf::parseURDF(padded);
     why = capture.first;
   }
   if (!urdf) throw Error(path, "not a valid URDF (" + (why.empty() ? "urdfdom could not parse it" : "urdfdom: " + why) + ")");

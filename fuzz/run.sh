@@ -2,7 +2,7 @@
 # Runs one libFuzzer harness for a while on a scratch copy of its seeds and
 # regressions, so the checkout is never modified.
 #   fuzz/run.sh FUZZER NAME SECONDS OUTDIR
-# OUTDIR gets corpus/ (the scratch corpus, grown by the run), artifacts/ (a
+# fuzz/dict/NAME.dict, when there, is the run's dictionary. OUTDIR gets corpus/ (the scratch corpus, grown by the run), artifacts/ (a
 # crash-, leak-, timeout- or oom- file per finding) and log. Exit status:
 # libFuzzer's (non-zero on a finding).
 set -euo pipefail
@@ -18,8 +18,10 @@ export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:allocator_m
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$src/../cmake/lsan.supp}"
 cd "$out"  # the URDF harness resolves relative mesh paths from here
+dict=()
+if [ -e "$src/dict/$name.dict" ]; then dict=(-dict="$src/dict/$name.dict"); fi
 status=0
-"$fuzzer" -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=1 -print_final_stats=1 \
+"$fuzzer" "${dict[@]}" -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=1 -print_final_stats=1 \
   -artifact_prefix="$out/artifacts/" "$out/corpus" >"$out/log" 2>&1 || status=$?
 if [ "$status" -ne 0 ]; then
   echo "fuzz $name: finding (exit $status): $(ls "$out/artifacts")" >&2

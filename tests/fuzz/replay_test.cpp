@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <ostream>
+#include <stdexcept>
 #include <vector>
 
 #include "harness.hpp"
@@ -41,13 +43,27 @@ bool replay(const Entry& h, const fs::path& p) {
   const auto data = bytes_of(p);
   const auto t0 = std::chrono::steady_clock::now();
   bool accepted = false;
-  EXPECT_NO_THROW(accepted = h.run(data)) << p;
+  try {
+    accepted = h.run(data);
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << p << ": an exception other than robodance::Error: " << e.what();
+  } catch (...) {
+    ADD_FAILURE() << p << ": a non-std exception";
+  }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_LT(s, 10.0) << p << " took " << s << " s";
   return accepted;
 }
 
 class Replay : public testing::TestWithParam<Entry> {};
+
+}  // namespace
+
+namespace robodance::fuzz {
+void PrintTo(const Entry& e, std::ostream* os) { *os << e.name; }  // gtest's name for a harness
+}  // namespace robodance::fuzz
+
+namespace {
 
 // The seeds are the project's own valid files (and a few broken ones): at
 // least one must parse, or the fuzzer would start from nothing but refusals.
@@ -59,9 +75,15 @@ TEST_P(Replay, SeedsParseOrFailCleanly) {
   EXPECT_GT(accepted, 0) << "no seed of " << GetParam().name << " parses";
 }
 
-// Every input a fuzzer once broke the library with, minimised and kept.
+// Every input a fuzzer (or a reading of the parser) once broke the library
+// with, minimised and kept. Each is a file the parser must refuse with its
+// clear error -- before its fix some were taken with a wrapped or undefined
+// number -- except one named "ok-*", which it must accept.
 TEST_P(Replay, RegressionsFailCleanly) {
-  for (const auto& p : files_in(kFuzzDir / "regressions" / std::string(GetParam().name))) replay(GetParam(), p);
+  for (const auto& p : files_in(kFuzzDir / "regressions" / std::string(GetParam().name))) {
+    const bool must_accept = p.filename().string().rfind("ok-", 0) == 0;
+    EXPECT_EQ(replay(GetParam(), p), must_accept) << p << (must_accept ? " was refused" : " was accepted");
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Harnesses, Replay, testing::ValuesIn(robodance::fuzz::harnesses().begin(),

@@ -94,7 +94,9 @@ Choreography parse_choreography(const std::string& text, const std::string& path
   Choreography c;
   c.bpm = get_number(j, "bpm", path);
   const double bpm_beats = get_number(j, "beats_per_move", path);
-  if (bpm_beats != std::floor(bpm_beats) || bpm_beats < 1) throw Error(path, "\"beats_per_move\" must be a whole number >= 1");
+  // The upper bound: int(2e13) would be undefined behaviour.
+  if (bpm_beats != std::floor(bpm_beats) || bpm_beats < 1 || bpm_beats > 1e6)
+    throw Error(path, "\"beats_per_move\" must be a whole number from 1 to 1000000");
   c.beats_per_move = int(bpm_beats);
   if (j.contains("policy") && j["policy"].is_string()) c.policy = parse_policy(j["policy"].get<std::string>());
   if (j.contains("duration") && j["duration"].is_number()) c.duration_s = j["duration"].get<double>();

@@ -56,6 +56,10 @@ std::vector<urdf::JointConstSharedPtr> chain(const urdf::ModelInterface& urdf, c
   std::vector<urdf::JointConstSharedPtr> joints;
   while (link->name != base) {
     if (!link->parent_joint) throw Error(path, "link '" + tip + "' is not below link '" + base + "'");
+    // A walk longer than the model has links is going round a loop of
+    // joints, which urdfdom lets through when the loop is not the root's.
+    if (joints.size() >= urdf.links_.size())
+      throw Error(path, "the joints above link '" + tip + "' make a loop, never reaching link '" + base + "'");
     joints.push_back(link->parent_joint);
     link = urdf.getLink(link->parent_joint->parent_link_name);
     if (!link) throw Error(path, "joint '" + joints.back()->name + "' has no parent link");

@@ -2,7 +2,8 @@
 # Fuzzes every harness (fuzz/) for a while, one at a time, and prints a table:
 # executions, executions per second, coverage (libFuzzer's cov/ft counters),
 # corpus size before -> after, and findings (crash-, leak-, timeout- and oom-
-# files, kept under build/fuzz/bench-runs/NAME/artifacts).
+# files, kept under build/fuzz/bench-runs/NAME/artifacts; a timeout that does
+# not recur when its input runs alone is a stalled machine, see fuzz/run.sh).
 # Each run works on a scratch copy of fuzz/corpus/NAME + fuzz/regressions/NAME
 # (fuzz/run.sh: -rss_limit_mb=2048 -timeout=1), so the checkout is not modified;
 # a new corpus worth keeping is in build/fuzz/bench-runs/NAME/corpus.
@@ -31,10 +32,12 @@ for n in "${names[@]}"; do
   cov=$(grep -oE 'cov: [0-9]+ ft: [0-9]+' "$log" 2>/dev/null | tail -n 1 | awk '{print $2 "/" $4}' || true)
   corpus="$(cat "$runs/$n/seeds") -> $(ls "$runs/$n/corpus" | wc -l)"
   findings=$(ls "$runs/$n/artifacts" | tr '\n' ' ')
+  stalls=$(ls "$runs/$n/stalls" 2>/dev/null | wc -l)
   if [ "$status" -ne 0 ] || [ -n "$findings" ]; then
     failed=1
     findings="${findings:-exit $status (see $log)}"
   fi
+  if [ "$stalls" -gt 0 ]; then findings="${findings:-none} (run ended by a timeout that did not recur alone)"; fi
   rows+=("$(printf '%-14s %12s %9s %13s %14s  %s' "$n" "${execs:--}" "${rate:--}" "${cov:--}" "$corpus" "${findings:-none}")")
 done
 printf '%-14s %12s %9s %13s %14s  %s\n' harness executions exec/s cov/features corpus findings

@@ -2,9 +2,10 @@
 # Runs one libFuzzer harness for a while on a scratch copy of its seeds and
 # regressions, so the checkout is never modified.
 #   fuzz/run.sh FUZZER NAME SECONDS OUTDIR
-# fuzz/dict/NAME.dict, when there, is the run's dictionary. OUTDIR gets corpus/ (the scratch corpus, grown by the run), artifacts/ (a
-# crash-, leak-, timeout- or oom- file per finding) and log. Exit status:
-# libFuzzer's (non-zero on a finding).
+# fuzz/dict/NAME.dict, when there, is the run's dictionary. OUTDIR gets
+# corpus/ (the scratch corpus, grown by the run), artifacts/ (a crash-,
+# leak-, timeout- or oom- file per finding) and log. Exit status: libFuzzer's
+# (non-zero on a finding).
 set -euo pipefail
 fuzzer="$(realpath "$1")" name="$2" seconds="$3" out="$(realpath -m "$4")"
 src="$(cd "$(dirname "$0")" && pwd)"
@@ -23,6 +24,22 @@ if [ -e "$src/dict/$name.dict" ]; then dict=(-dict="$src/dict/$name.dict"); fi
 status=0
 "$fuzzer" "${dict[@]}" -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=1 -print_final_stats=1 \
   -artifact_prefix="$out/artifacts/" "$out/corpus" >"$out/log" 2>&1 || status=$?
+# A timeout that does not come back when its input runs alone was the
+# machine stalling the run (seen once, in fs::status, on a loaded 2-core box),
+# not the parser: it moves to stalls/ and is not a finding.
+if [ "$status" -ne 0 ]; then
+  for t in "$out"/artifacts/timeout-*; do
+    [ -e "$t" ] || continue
+    if "$fuzzer" -timeout=1 -runs=3 "$t" >>"$out/recheck.log" 2>&1; then
+      mkdir -p "$out/stalls"
+      mv "$t" "$out/stalls/"
+    fi
+  done
+  if [ -z "$(ls "$out/artifacts")" ]; then
+    echo "fuzz $name: a timeout that did not recur alone (a stalled machine), kept in $out/stalls" >&2
+    status=0
+  fi
+fi
 if [ "$status" -ne 0 ]; then
   echo "fuzz $name: finding (exit $status): $(ls "$out/artifacts")" >&2
   tail -n 40 "$out/log" >&2

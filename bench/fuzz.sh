@@ -32,7 +32,7 @@ for n in "${names[@]}"; do
   cov=$(grep -oE 'cov: [0-9]+ ft: [0-9]+' "$log" 2>/dev/null | tail -n 1 | awk '{print $2 "/" $4}' || true)
   corpus="$(cat "$runs/$n/seeds") -> $(ls "$runs/$n/corpus" | wc -l)"
   findings=$(ls "$runs/$n/artifacts" | tr '\n' ' ')
-  stalls=$(ls "$runs/$n/stalls" 2>/dev/null | wc -l)
+  stalls=$(find "$runs/$n" -path "*/stalls/*" -type f 2>/dev/null | wc -l)
   if [ "$status" -ne 0 ] || [ -n "$findings" ]; then
     failed=1
     findings="${findings:-exit $status (see $log)}"

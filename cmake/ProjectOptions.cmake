@@ -5,6 +5,7 @@ option(ROBODANCE_BUILD_EXAMPLES "Build the example programs" ON)
 option(ROBODANCE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ROBODANCE_SANITIZE_THREAD "Build with ThreadSanitizer (the tsan preset, clang-14)" OFF)
 option(ROBODANCE_WERROR "Treat warnings as errors" OFF)
+option(ROBODANCE_FUZZ "Build the libFuzzer harnesses (fuzz/; clang only)" OFF)
 
 add_library(robodance_warnings INTERFACE)
 target_compile_options(robodance_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
@@ -26,4 +27,14 @@ if(ROBODANCE_SANITIZE_THREAD)
   endif()
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
+endif()
+
+# libFuzzer's coverage hooks and both sanitizers on everything; the harness
+# executables add -fsanitize=fuzzer, which links libFuzzer's main (fuzz/).
+if(ROBODANCE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "ROBODANCE_FUZZ needs clang (libFuzzer): configure with the fuzz preset")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
 endif()

@@ -79,10 +79,12 @@ void write_choreography(const Choreography& c, const std::string& path) {
   util::write_text_atomic(path, out.str());
 }
 
-Choreography read_choreography(const std::string& path) {
+Choreography read_choreography(const std::string& path) { return parse_choreography(read_file(path), path); }
+
+Choreography parse_choreography(const std::string& text, const std::string& path) {
   ojson j;
   try {
-    j = ojson::parse(read_file(path));
+    j = ojson::parse(text);
   } catch (const ojson::parse_error& e) {
     throw Error(path, "not a JSON choreography (parse error at byte " + std::to_string(e.byte) + ")");
   } catch (const ojson::exception& e) {
@@ -92,7 +94,9 @@ Choreography read_choreography(const std::string& path) {
   Choreography c;
   c.bpm = get_number(j, "bpm", path);
   const double bpm_beats = get_number(j, "beats_per_move", path);
-  if (bpm_beats != std::floor(bpm_beats) || bpm_beats < 1) throw Error(path, "\"beats_per_move\" must be a whole number >= 1");
+  // The upper bound: int(2e13) would be undefined behaviour.
+  if (bpm_beats != std::floor(bpm_beats) || bpm_beats < 1 || bpm_beats > 1e6)
+    throw Error(path, "\"beats_per_move\" must be a whole number from 1 to 1000000");
   c.beats_per_move = int(bpm_beats);
   if (j.contains("policy") && j["policy"].is_string()) c.policy = parse_policy(j["policy"].get<std::string>());
   if (j.contains("duration") && j["duration"].is_number()) c.duration_s = j["duration"].get<double>();
@@ -121,6 +125,8 @@ Choreography read_choreography(const std::string& path) {
     if (!c.moves.empty() && d.start_s < c.moves.back().end_s - 1e-9) throw Error(where, "starts before the previous move ends");
     d.from = index_of(d.from_name);
     d.to = index_of(d.to_name);
+    if (m.contains("held") && !m["held"].is_boolean()) throw Error(where, "\"held\" must be true or false");
+    if (m.contains("fault") && !m["fault"].is_string()) throw Error(where, "\"fault\" must be a string");
     d.held = m.value("held", false);
     d.fault = m.value("fault", std::string());
     d.outcome = d.held ? learn::Outcome::refused

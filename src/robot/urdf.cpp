@@ -56,6 +56,10 @@ std::vector<urdf::JointConstSharedPtr> chain(const urdf::ModelInterface& urdf, c
   std::vector<urdf::JointConstSharedPtr> joints;
   while (link->name != base) {
     if (!link->parent_joint) throw Error(path, "link '" + tip + "' is not below link '" + base + "'");
+    // A walk longer than the model has links is going round a loop of
+    // joints, which urdfdom lets through when the loop is not the root's.
+    if (joints.size() >= urdf.links_.size())
+      throw Error(path, "the joints above link '" + tip + "' make a loop, never reaching link '" + base + "'");
     joints.push_back(link->parent_joint);
     link = urdf.getLink(link->parent_joint->parent_link_name);
     if (!link) throw Error(path, "joint '" + joints.back()->name + "' has no parent link");
@@ -272,11 +276,21 @@ Model load_urdf(const std::string& path, const UrdfArms& arms) {
   if (!in) throw Error(path, "cannot open the URDF file");
   std::stringstream xml;
   xml << in.rdbuf();
+  return parse_urdf(xml.str(), path, arms);
+}
+
+Model parse_urdf(const std::string& xml, const std::string& path, const UrdfArms& arms) {
   urdf::ModelInterfaceSharedPtr urdf;
   std::string why;
   {
     FirstError capture;
-    urdf = urdf::parseURDF(xml.str());
+    // TinyXML 2.6 (under urdfdom) steps over a UTF-8 lead byte's whole
+    // sequence, so one in the last 3 bytes carries it past the terminating
+    // NUL and reads on (a fuzzer found it). NUL padding keeps the C string
+    // the same and the over-read inside our buffer, where it stops at once.
+    std::string padded = xml;
+    padded.append(8, '\0');
+    urdf = urdf::parseURDF(padded);
     why = capture.first;
   }
   if (!urdf) throw Error(path, "not a valid URDF (" + (why.empty() ? "urdfdom could not parse it" : "urdfdom: " + why) + ")");

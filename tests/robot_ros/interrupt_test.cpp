@@ -6,7 +6,6 @@
 #include <csignal>
 #include <fstream>
 #include <iterator>
-#include <regex>
 
 #include "ros_test_env.hpp"
 #include "support/child_process.hpp"
@@ -47,8 +46,9 @@ class RosInterrupt : public ::testing::Test {
 
   /// The number of moves a saved table says it learned.
   static int moves_in(const std::string& json) {
-    std::smatch m;
-    return std::regex_search(json, m, std::regex("\"moves\": ([0-9]+)")) ? std::stoi(m[1]) : -1;
+    const std::string key = "\"moves\": ";
+    const auto at = json.find(key);
+    return at == std::string::npos ? -1 : std::atoi(json.c_str() + at + key.size());
   }
 
   const std::string cli_ = ROBODANCE_CLI;

@@ -106,7 +106,7 @@ while t < duration - 1:
     t += step
 rss = np.loadtxt(f"{work}/rss_live.txt", ndmin=2)
 audio_t = rss[:, 0] * speed
-after1 = rss[audio_t >= 60, 1]
+after1 = rss[(audio_t >= 60) & (rss[:, 1] > 0), 1]  # 0: the process had ended
 on_beat = sum(1 for m in moves if abs(m["start"] - m["on_beat"]) < 1e-3)
 ahead = sum(1 for m in moves if m["scheduled_at"] < m["start"])
 plus2 = sum(1 for m in moves if m.get("reward", 0) >= 2)
@@ -137,9 +137,10 @@ if [[ $ros_min != 0 ]]; then
   /usr/bin/python3 - "$work/rss_ros.txt" <<'PY'
 import sys, numpy as np
 rss = np.loadtxt(sys.argv[1], ndmin=2)
-after1 = rss[rss[:, 0] >= 60, 1]
+after1 = rss[(rss[:, 0] >= 60) & (rss[:, 1] > 0), 1]  # 0: the process had ended
 if len(after1):
+    # (the end is not shown: the robot child is stopped first, so the last samples are the backend alone)
     print(f"resident memory (backend + sim-robot): {after1[0]/1024:.1f} MB after the first minute, "
-          f"{after1.max()/1024:.1f} MB at most, {after1[-1]/1024:.1f} MB at the end: growth {(after1.max()-after1[0])/1024:.1f} MB")
+          f"{after1.max()/1024:.1f} MB at most: growth {(after1.max()-after1[0])/1024:.1f} MB")
 PY
 fi

@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
 # Runs one libFuzzer harness for a while on a scratch copy of its seeds and
 # regressions, so the checkout is never modified.
-#   fuzz/run.sh FUZZER NAME SECONDS OUTDIR
+#   fuzz/run.sh FUZZER NAME SECONDS OUTDIR [RUNS]
+# With RUNS the run is libFuzzer's -seed=1 -runs=RUNS (SECONDS only a cap):
+# the same inputs on every machine, so what passed here passes in CI, and a
+# finding there comes back here. Without it, a new random walk each time
+# (bench/fuzz.sh: the long runs that look for new findings).
 # fuzz/dict/NAME.dict, when there, is the run's dictionary. OUTDIR gets
 # corpus/ (the scratch corpus, grown by the run), artifacts/ (a crash-,
 # leak-, timeout- or oom- file per finding) and log. Exit status: libFuzzer's
 # (non-zero on a finding).
 set -euo pipefail
-fuzzer="$(realpath "$1")" name="$2" seconds="$3" out="$(realpath -m "$4")"
+fuzzer="$(realpath "$1")" name="$2" seconds="$3" out="$(realpath -m "$4")" runs="${5:-}"
 src="$(cd "$(dirname "$0")" && pwd)"
 rm -rf "$out"
 mkdir -p "$out/corpus" "$out/artifacts"
@@ -21,8 +25,10 @@ export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$src/../cmake/lsan.supp}"
 cd "$out"  # the URDF harness resolves relative mesh paths from here
 dict=()
 if [ -e "$src/dict/$name.dict" ]; then dict=(-dict="$src/dict/$name.dict"); fi
+fixed=()
+if [ -n "$runs" ]; then fixed=(-seed=1 -runs="$runs"); fi
 status=0
-"$fuzzer" "${dict[@]}" -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=1 -print_final_stats=1 \
+"$fuzzer" "${dict[@]}" "${fixed[@]}" -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=1 -print_final_stats=1 \
   -artifact_prefix="$out/artifacts/" "$out/corpus" >"$out/log" 2>&1 || status=$?
 # A timeout that does not come back when its input runs alone was the
 # machine stalling the run (seen once, in fs::status, on a loaded 2-core box),

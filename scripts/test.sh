@@ -41,7 +41,8 @@ ctest --preset "$preset" -E '^robot_ros\.'
 # machine stalled is run again, up to twice more, and must then pass.
 ctest --preset "$preset" -R '^robot_ros\.' --repeat until-pass:3
 # After the release tests: a short run of every fuzz harness (fuzz/, ctest
-# fuzz.NAME, about 20 s each, two at a time) when clang-14 is there.
+# fuzz.NAME, a fixed seed and number of inputs each, two at a time) when
+# clang-14 is there.
 if [ "$preset" = release ] && command -v clang++-14 >/dev/null; then
   cmake --preset fuzz >/dev/null
   cmake --build --preset fuzz

@@ -1,6 +1,9 @@
 #include "robodance/audio/decoder.hpp"
 
+#include <fcntl.h>
 #include <sndfile.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -11,6 +14,7 @@
 #include <system_error>
 
 #include "quiet_stderr.hpp"
+#include "riff_check.hpp"
 #include "robodance/error.hpp"
 #include "robodance/util/warning.hpp"
 
@@ -72,6 +76,30 @@ void check_is_readable_file(const std::string& path) {
   }
   if (fs::is_regular_file(st) && fs::file_size(path, ec) == 0 && !ec) throw Error(path, "empty file");
 }
+
+// Headers libsndfile would loop on (riff_check.hpp). Only a regular file is
+// looked at: reading a pipe or a device here would take bytes sf_open needs.
+void check_chunk_layout(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return;  // sf_open gives the reason
+  struct stat sb {};
+  std::optional<std::string> fault;
+  if (::fstat(fd, &sb) == 0 && S_ISREG(sb.st_mode)) {
+    const detail::ReadAt read_at = [fd](std::uint64_t offset, std::span<std::uint8_t> out) {
+      std::size_t done = 0;
+      while (done < out.size()) {
+        const ssize_t n = ::pread(fd, out.data() + done, out.size() - done, off_t(offset + done));
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) break;
+        done += std::size_t(n);
+      }
+      return done;
+    };
+    fault = detail::riff_fault(read_at, std::uint64_t(sb.st_size));
+  }
+  ::close(fd);
+  if (fault) throw Error(path, *fault);
+}
 }  // namespace
 
 std::vector<std::string> supported_extensions() {
@@ -101,6 +129,7 @@ struct Decoder::Impl {
   explicit Impl(const std::string& path) {
     info.path = path;
     check_is_readable_file(path);
+    check_chunk_layout(path);
     SF_INFO sfi{};
     std::string reason;
     {

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include "audio/sndfile_fixture.hpp"
 #include "robodance/error.hpp"
@@ -293,6 +294,76 @@ TEST(DecoderErrors, TruncatedWavReadsWhatIsThere) {
     return;
   }
   EXPECT_NEAR(double(frames), 22050.0, 50.0);
+}
+
+// A RIFF/WAVE file from its chunks, each an id and a body; `size_of` gives a
+// chunk a declared size other than its body's (the fault under test).
+struct Chunk {
+  std::string id, body;
+  std::optional<std::uint32_t> size_of = std::nullopt;
+};
+std::string le32(std::uint32_t v) { return {char(v), char(v >> 8), char(v >> 16), char(v >> 24)}; }
+std::string chunks(const std::vector<Chunk>& cs) {
+  std::string out;
+  for (const Chunk& c : cs) {
+    out += c.id + le32(c.size_of.value_or(std::uint32_t(c.body.size()))) + c.body;
+    if (c.body.size() % 2) out += '\0';
+  }
+  return out;
+}
+std::string riff_wave(const std::vector<Chunk>& cs) {
+  const std::string body = "WAVE" + chunks(cs);
+  return "RIFF" + le32(std::uint32_t(body.size())) + body;
+}
+// fmt: PCM, mono, 8 kHz, 16-bit; data: `frames` samples of a ramp.
+const std::string kFmt = std::string("\x01\x00\x01\x00", 4) + le32(8000) + le32(16000) + std::string("\x02\x00\x10\x00", 4);
+std::string pcm16(int frames) {
+  std::string d;
+  for (int k = 0; k < frames; ++k) d += {char(k * 37), char((k * 37) >> 8)};
+  return d;
+}
+
+// libsndfile's sf_open loops for ever on a LIST entry whose size is near
+// 2^32 (its issue #1118; the fuzzer's file is in fuzz/regressions): refused
+// before it gets there, with the chunk named.
+TEST(DecoderErrors, ALIstEntryPastTheEndOfTheFileIsRefusedBeforeLibsndfileLoopsOnIt) {
+  TempDir dir;
+  const std::string path = dir.file("loops.wav");
+  test::write_bytes(path, riff_wave({{"fmt ", kFmt},
+                                     {"LIST", "INFO" + chunks({{"ISFT", "robodance", 0xffffffffu}})},
+                                     {"data", pcm16(800)}}));
+  expect_error(path,
+               "malformed WAV: the LIST chunk at byte 36 has a 'ISFT' entry of 4294967295 bytes at byte 48, past the "
+               "end of the file (");
+  // An entry the size of the file from there on is still one too many bytes.
+  const std::uint32_t left = std::uint32_t(12 + 24 + 8 + 4 + 8 + 10 + 8 + 1600 - 56);
+  test::write_bytes(path, riff_wave({{"fmt ", kFmt},
+                                     {"LIST", "INFO" + chunks({{"ISFT", "robodance", left + 1}})},
+                                     {"data", pcm16(800)}}));
+  expect_error(path, "malformed WAV: the LIST chunk at byte 36 has a 'ISFT' entry of");
+}
+
+// What real files have passes the check: tags before or after the audio, an
+// entry whose size is wrong but inside the file (libsndfile copes), a LIST
+// that claims more than the file holds, and a cut data chunk.
+TEST(Decoder, TagsAndOddButPossibleListsStillRead) {
+  TempDir dir;
+  const std::string info = "INFO" + chunks({{"INAM", "a song"}, {"IART", "a band"}});
+  const std::vector<std::string> files = {
+      riff_wave({{"fmt ", kFmt}, {"LIST", info}, {"data", pcm16(800)}}),
+      riff_wave({{"fmt ", kFmt}, {"data", pcm16(800)}, {"LIST", info}}),
+      riff_wave({{"fmt ", kFmt}, {"LIST", "INFO" + chunks({{"INAM", "a song", 40}})}, {"data", pcm16(800)}}),
+      riff_wave({{"fmt ", kFmt}, {"data", pcm16(800)}, {"LIST", info, 5000}}),
+  };
+  for (std::size_t k = 0; k < files.size(); ++k) {
+    const std::string path = dir.file("tags" + std::to_string(k) + ".wav");
+    test::write_bytes(path, files[k]);
+    Decoder d(path);
+    std::vector<float> buf;
+    std::size_t frames = 0;
+    while (std::size_t n = d.read(buf, 4096)) frames += n;
+    EXPECT_EQ(frames, 800u) << "file " << k;
+  }
 }
 
 TEST(DecoderErrors, UnreadableFile) {

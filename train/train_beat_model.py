@@ -10,6 +10,14 @@ a 1x1 head giving beat and downbeat logits per frame (Böck & Davies 2020's
 TCN, made small). Targets are widened to the neighbouring frames with 0.5,
 as theirs.
 
+With --tempo, a third head (theirs too) reads the tempo of a whole segment:
+a 1x1 convolution with ELU, averaged over the segment's frames, then a dense
+layer over one class per beat period in frames (TEMPO_INTERVALS, the beat
+DBN's tempo states). Its target is the segment's median beat interval,
+widened to the neighbouring classes; the library uses its answer, over a
+window as long as a training segment, as the DBN's tempo prior. --init FILE
+--freeze trains only that head on an existing network's frozen weights.
+
 Debian's python3-torch (1.13, CPU) is all it needs; fixed seeds.
 """
 import argparse
@@ -31,6 +39,8 @@ FEATURES = dict(sample_rate=44100, frame=2048, hop=441, min_freq_hz=30.0, max_fr
                 bands_per_octave=12, log_gain=1000.0)
 FPS = FEATURES["sample_rate"] / FEATURES["hop"]
 FRAME_OFFSET_S = (FEATURES["hop"] - FEATURES["frame"] / 2) / FEATURES["sample_rate"]
+# Beat periods [frames] of the tempo classes: BeatDbnConfig's 55-215 BPM.
+TEMPO_INTERVALS = (round(60 * FPS / 215), round(60 * FPS / 55))
 
 
 def read_feat(path):
@@ -71,7 +81,7 @@ def load_split(folder):
             continue
         yb, _ = target(beats, len(x))
         yd, has_down = target(read_times(base + ".downbeats"), len(x))
-        items.append((os.path.basename(base), x, yb, yd, has_down))
+        items.append((os.path.basename(base), x, yb, yd, has_down, (beats - FRAME_OFFSET_S) * FPS))
     return items
 
 
@@ -84,25 +94,35 @@ class Block(nn.Module):
 
 
 class TCN(nn.Module):
-    def __init__(self, bands, channels, kernel, input_kernel, dilations, causal, dropout):
+    def __init__(self, bands, channels, kernel, input_kernel, dilations, causal, dropout, tempo_hidden=0):
         super().__init__()
         self.causal, self.kernel, self.input_kernel = causal, kernel, input_kernel
         self.conv0 = nn.Conv1d(bands, channels, input_kernel)
         self.blocks = nn.ModuleList([Block(channels, kernel, d) for d in dilations])
         self.head = nn.Conv1d(channels, 2, 1)
         self.drop = nn.Dropout(dropout)
+        self.tempo_hidden = tempo_hidden
+        if tempo_hidden:
+            self.tempo_conv = nn.Conv1d(channels, tempo_hidden, 1)
+            self.tempo_out = nn.Linear(tempo_hidden, TEMPO_INTERVALS[1] - TEMPO_INTERVALS[0] + 1)
 
     def pad(self, x, k, d):
         # Zeros outside the signal, as the C++ inference assumes.
         total = (k - 1) * d
         return F.pad(x, (total, 0) if self.causal else (total // 2, total // 2))
 
-    def forward(self, x):  # x: [N, bands, T], normalised
+    def forward(self, x, m=None):  # x: [N, bands, T], normalised; m: [N, T] frames that are audio
         h = F.elu(self.conv0(self.pad(x, self.input_kernel, 1)))
         for b in self.blocks:
             y = self.drop(F.elu(b.dil(self.pad(h, b.k, b.d))))
             h = h + b.mix(y)
-        return self.head(h)  # logits [N, 2, T]
+        if not self.tempo_hidden:
+            return self.head(h), None  # logits [N, 2, T]
+        u = F.elu(self.tempo_conv(h))
+        if m is None:
+            m = torch.ones(u.shape[0], u.shape[2])
+        pooled = (u * m[:, None, :]).sum(2) / m.sum(1, keepdim=True).clamp(min=1)
+        return self.head(h), self.tempo_out(pooled)  # and tempo logits [N, classes]
 
 
 def export(model, mean, std, args, path, description):
@@ -112,10 +132,18 @@ def export(model, mean, std, args, path, description):
         tensors += [(f"blocks.{i}.dil.weight", b.dil.weight), (f"blocks.{i}.dil.bias", b.dil.bias),
                     (f"blocks.{i}.mix.weight", b.mix.weight), (f"blocks.{i}.mix.bias", b.mix.bias)]
     tensors += [("head.weight", model.head.weight), ("head.bias", model.head.bias)]
+    outputs = ["beat", "downbeat"]
+    extra = {}
+    if model.tempo_hidden:
+        tensors += [("tempo.conv.weight", model.tempo_conv.weight), ("tempo.conv.bias", model.tempo_conv.bias),
+                    ("tempo.out.weight", model.tempo_out.weight), ("tempo.out.bias", model.tempo_out.bias)]
+        outputs.append("tempo")
+        extra = dict(tempo_hidden=model.tempo_hidden, tempo_intervals=list(TEMPO_INTERVALS),
+                     tempo_window=args.segment)
     arrays = [(n, t.detach().cpu().numpy() if torch.is_tensor(t) else t) for n, t in tensors]
     header = dict(arch="tcn", causal=bool(args.causal), bands=int(mean.shape[0]), channels=args.channels,
                   kernel=args.kernel, input_kernel=args.input_kernel, dilations=args.dilations,
-                  outputs=["beat", "downbeat"], features=FEATURES,
+                  outputs=outputs, features=FEATURES, **extra,
                   tensors=[[n, list(a.shape)] for n, a in arrays], description=description)
     hj = json.dumps(header, separators=(",", ":")).encode()
     blob = b"RDBEATNN" + struct.pack("<II", 1, len(hj)) + hj
@@ -130,15 +158,39 @@ def export(model, mean, std, args, path, description):
     os.replace(tmp, path)
 
 
+def load_rdnn(model, path):
+    """Copies an .rdnn file's TCN weights into model; returns (mean, std)."""
+    with open(path, "rb") as f:
+        blob = f.read()
+    if blob[:8] != b"RDBEATNN":
+        sys.exit(f"train_beat_model: {path}: not a beat network file")
+    n = struct.unpack("<I", blob[12:16])[0]
+    header = json.loads(blob[16:16 + n])
+    pos, arrays = 16 + n, {}
+    for name, shape in header["tensors"]:
+        count = int(np.prod(shape)) if shape else 1
+        arrays[name] = np.frombuffer(blob, dtype="<f4", count=count, offset=pos).reshape(shape).copy()
+        pos += count * 4
+    state = model.state_dict()
+    for name, a in arrays.items():
+        # The file's names are the module's, but for the tempo head's dots.
+        key = name.replace("tempo.conv", "tempo_conv").replace("tempo.out", "tempo_out")
+        if key not in state:
+            continue  # input_mean, input_std; a tempo head the model lacks
+        state[key].copy_(torch.from_numpy(a).reshape(state[key].shape))
+    model.load_state_dict(state)
+    return arrays["input_mean"].astype(np.float32), arrays["input_std"].astype(np.float32)
+
+
 def batches(items, seg, batch, rng):
     """Random segments, each file weighted by its length."""
     lengths = np.array([len(it[1]) for it in items], dtype=np.float64)
     p = lengths / lengths.sum()
     n = int(lengths.sum() // seg // batch) + 1
     for _ in range(n):
-        xs, ybs, yds, ms = [], [], [], []
+        xs, ybs, yds, ms, yts = [], [], [], [], []
         for i in rng.choice(len(items), size=batch, p=p):
-            _, x, yb, yd, has_down = items[i]
+            _, x, yb, yd, has_down, beat_frames = items[i]
             T = len(x)
             s = int(rng.integers(0, max(1, T - seg + 1)))
             e = min(T, s + seg)
@@ -149,16 +201,51 @@ def batches(items, seg, batch, rng):
             m = np.zeros(seg, dtype=np.float32)
             m[: e - s] = 1.0
             ms.append(np.stack([m, m * has_down]))
-        yield (np.stack(xs), np.stack(ybs), np.stack(yds), np.stack(ms))
+            yts.append(tempo_target(beat_frames, s, e))
+        yield (np.stack(xs), np.stack(ybs), np.stack(yds), np.stack(ms), np.stack(yts))
 
 
-def loss_of(model, x, yb, yd, m, mean_t, std_t):
+def tempo_target(beat_frames, s, e):
+    """The segment's median beat interval as a distribution over the tempo
+    classes (1, 0.5, 0.25 on the class and its neighbours); all zeros (no
+    tempo loss) with fewer than 4 beats or a period outside the classes."""
+    lo, hi = TEMPO_INTERVALS
+    y = np.zeros(hi - lo + 1, dtype=np.float32)
+    b = beat_frames[(beat_frames >= s) & (beat_frames < e)]
+    if len(b) < 4:
+        return y
+    k = int(round(float(np.median(np.diff(b))))) - lo
+    if k < 0 or k > hi - lo:
+        return y
+    for d, v in ((0, 1.0), (-1, 0.5), (1, 0.5), (-2, 0.25), (2, 0.25)):
+        if 0 <= k + d <= hi - lo:
+            y[k + d] = v
+    return y / y.sum()
+
+
+def loss_of(model, x, yb, yd, m, yt, mean_t, std_t, tempo_weight=0.0, stats=None):
     x = (torch.from_numpy(x) - mean_t) / std_t
-    logits = model(x.transpose(1, 2))
-    y = torch.stack([torch.from_numpy(yb), torch.from_numpy(yd)], 1)
     m = torch.from_numpy(m)
+    logits, tempo = model(x.transpose(1, 2), m[:, 0])
+    y = torch.stack([torch.from_numpy(yb), torch.from_numpy(yd)], 1)
     l = F.binary_cross_entropy_with_logits(logits, y, reduction="none") * m
-    return l.sum() / m.sum().clamp(min=1)
+    loss = l.sum() / m.sum().clamp(min=1)
+    if tempo is not None:
+        yt = torch.from_numpy(yt)
+        has = yt.sum(1) > 0
+        ce = -(yt * F.log_softmax(tempo, 1)).sum(1)
+        tl = (ce * has).sum() / has.sum().clamp(min=1)
+        loss = loss + tempo_weight * tl
+        if stats is not None:
+            # Right when the top class is within 4 % of the target's period.
+            lo = TEMPO_INTERVALS[0]
+            got = tempo.argmax(1).float() + lo
+            want = yt.argmax(1).float() + lo
+            ok = ((got - want).abs() <= 0.04 * want) & has
+            stats["tempo_ce"] = stats.get("tempo_ce", 0.0) + float(tl) * float(has.sum())
+            stats["right"] = stats.get("right", 0) + int(ok.sum())
+            stats["n"] = stats.get("n", 0) + int(has.sum())
+    return loss
 
 
 def main():
@@ -177,6 +264,11 @@ def main():
     ap.add_argument("--epochs", type=int, default=40)
     ap.add_argument("--minutes", type=float, default=38, help="stop after this much training time")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--tempo", type=int, default=0, metavar="HIDDEN",
+                    help="add the tempo head with this many hidden channels (0: none)")
+    ap.add_argument("--tempo-weight", type=float, default=0.2, help="the tempo loss's weight against the beat loss")
+    ap.add_argument("--init", help="start from this .rdnn's weights")
+    ap.add_argument("--freeze", action="store_true", help="with --init: train the tempo head only")
     ap.add_argument("--threads", type=int, default=1, help="torch threads (the two networks train side by side)")
     args = ap.parse_args()
     args.dilations = [2 ** i for i in range(args.layers)]
@@ -196,10 +288,23 @@ def main():
           f"bands {len(mean)}", flush=True)
     mean_t, std_t = torch.from_numpy(mean.astype(np.float32)), torch.from_numpy(std.astype(np.float32))
 
-    model = TCN(len(mean), args.channels, args.kernel, args.input_kernel, args.dilations, args.causal, args.dropout)
+    model = TCN(len(mean), args.channels, args.kernel, args.input_kernel, args.dilations, args.causal, args.dropout,
+                args.tempo)
+    if args.init:
+        mean, std = load_rdnn(model, args.init)
+        mean_t, std_t = torch.from_numpy(mean), torch.from_numpy(std)
+    trained = list(model.parameters())
+    if args.freeze:
+        if not (args.init and args.tempo):
+            sys.exit("train_beat_model: --freeze needs --init and --tempo")
+        trained = list(model.tempo_conv.parameters()) + list(model.tempo_out.parameters())
+        for p_ in model.parameters():
+            p_.requires_grad_(False)
+        for p_ in trained:
+            p_.requires_grad_(True)
     params = sum(p.numel() for p in model.parameters())
-    print(f"model: {params} parameters, causal={args.causal}", flush=True)
-    opt = torch.optim.Adam(model.parameters(), lr=args.lr)
+    print(f"model: {params} parameters ({sum(p.numel() for p in trained)} trained), causal={args.causal}", flush=True)
+    opt = torch.optim.Adam(trained, lr=args.lr)
     sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=0.5, patience=2)
     vrng = np.random.default_rng(12345)
     vbatches = list(batches(valid, args.segment * 2, 4, vrng))[:40]
@@ -207,26 +312,32 @@ def main():
     for epoch in range(args.epochs):
         model.train()
         tl, tn = 0.0, 0
-        for x, yb, yd, m in batches(train, args.segment, args.batch, rng):
+        if args.freeze:
+            model.eval()  # the frozen part without dropout, as it runs in the library
+        for x, yb, yd, m, yt in batches(train, args.segment, args.batch, rng):
             opt.zero_grad()
-            l = loss_of(model, x, yb, yd, m, mean_t, std_t)
+            l = loss_of(model, x, yb, yd, m, yt, mean_t, std_t, args.tempo_weight)
             l.backward()
-            nn.utils.clip_grad_norm_(model.parameters(), 5.0)
+            nn.utils.clip_grad_norm_(trained, 5.0)
             opt.step()
             tl, tn = tl + l.item(), tn + 1
             if (time.time() - start) / 60 > args.minutes:
                 break
         model.eval()
+        stats = {}
         with torch.no_grad():
-            vl = np.mean([loss_of(model, *b, mean_t, std_t).item() for b in vbatches])
+            vl = np.mean([loss_of(model, *b, mean_t, std_t, args.tempo_weight, stats).item() for b in vbatches])
         sched.step(vl)
         mins = (time.time() - start) / 60
-        print(f"epoch {epoch}: train {tl / max(tn, 1):.4f} valid {vl:.4f} lr {opt.param_groups[0]['lr']:.1e} "
+        tempo = (f" tempo ce {stats['tempo_ce'] / max(stats['n'], 1):.3f} acc {stats['right'] / max(stats['n'], 1):.3f}"
+                 if stats else "")
+        print(f"epoch {epoch}: train {tl / max(tn, 1):.4f} valid {vl:.4f}{tempo} lr {opt.param_groups[0]['lr']:.1e} "
               f"{mins:.1f} min", flush=True)
         if vl < best:
             best = vl
             export(model, mean, std, args, args.out,
-                   f"robodance beat TCN, {params} parameters, causal={args.causal}, trained {mins:.0f} min on "
+                   f"robodance beat TCN, {params} parameters, causal={args.causal}, tempo head {args.tempo}"
+                   f"{' (trained alone on ' + os.path.basename(args.init) + ')' if args.freeze else ''}, trained {mins:.0f} min on "
                    f"{hours(train):.1f} h of rendered MIDI (train/render_midi.py, seed {args.seed}); "
                    f"valid loss {vl:.4f} at epoch {epoch}")
         if mins > args.minutes:

@@ -91,6 +91,48 @@ TEST(BeatDbn, TheTempoPriorChoosesBetweenTwoPlausibleLevels) {
   EXPECT_NEAR((bs.back() - bs.front()) / double(bs.size() - 1), 70.0, 2.0);
 }
 
+// A tempo head's answer that is sure of one beat period over the first
+// `switch_frame` frames and of another after.
+TempoActivation tempo_answer(std::size_t frames, int first_interval, int then_interval, std::size_t switch_frame) {
+  TempoActivation t;
+  t.min_interval = 28;
+  t.classes = 109 - 28 + 1;
+  for (std::size_t r = 0; r * std::size_t(t.stride) < frames; ++r) {
+    const int want = r * std::size_t(t.stride) < switch_frame ? first_interval : then_interval;
+    for (int k = 0; k < t.classes; ++k) t.log_prob.push_back(t.min_interval + k == want ? -0.01f : -6.0f);
+  }
+  return t;
+}
+
+TEST(BeatDbn, TheTempoHeadChoosesTheLevelAndFollowsItsChange) {
+  // The same two-level activation: the head's answer decides, per part.
+  const std::size_t T = 3000;
+  const auto strong = grid(10.0, 70.0, T), weak = grid(45.0, 70.0, T);
+  auto a = activation(strong, T, 0.02f, 0.8f);
+  const auto w = activation(weak, T, 0.0f, 0.25f);
+  for (std::size_t t = 0; t < T; ++t) a[t] = std::max(a[t], w[t]);
+  BeatDbnConfig cfg;
+  cfg.tempo_head_weight = 0.1;
+  auto mean_period = [](const std::vector<double>& b, double from, double to) {
+    std::vector<double> in;
+    for (double f : b)
+      if (f >= from && f < to) in.push_back(f);
+    return in.size() < 2 ? 0.0 : (in.back() - in.front()) / double(in.size() - 1);
+  };
+  const auto fast = tempo_answer(T, 35, 35, T), slow = tempo_answer(T, 70, 70, T);
+  const auto bf = decode_beats_dbn(a, cfg, &fast), bs = decode_beats_dbn(a, cfg, &slow);
+  EXPECT_NEAR(mean_period(bf, 0, T), 35.0, 1.0);
+  EXPECT_NEAR(mean_period(bs, 0, T), 70.0, 1.0);
+  // Sure of 171 BPM for the first 15 s and of 86 after: the level follows.
+  const auto change = tempo_answer(T, 35, 70, 1500);
+  const auto bc = decode_beats_dbn(a, cfg, &change);
+  EXPECT_NEAR(mean_period(bc, 100, 1400), 35.0, 1.0);
+  EXPECT_NEAR(mean_period(bc, 1600, T), 70.0, 1.0);
+  // Weight 0 ignores the head: the answer of the DBN alone.
+  cfg.tempo_head_weight = 0.0;
+  EXPECT_EQ(decode_beats_dbn(a, cfg, &fast), decode_beats_dbn(a, cfg));
+}
+
 TEST(BeatDbn, BadConfigIsNamed) {
   BeatDbnConfig c;
   c.max_bpm = 40.0;
@@ -100,6 +142,9 @@ TEST(BeatDbn, BadConfigIsNamed) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("beat dbn: max_bpm must be above min_bpm"), std::string::npos) << e.what();
   }
+  BeatDbnConfig n;
+  n.tempo_head_weight = -1.0;
+  EXPECT_THROW(decode_beats_dbn(std::vector<float>(10, 0.1f), n), Error);
   EXPECT_TRUE(decode_beats_dbn({}).empty());
 }
 

@@ -29,7 +29,10 @@ struct TinyNet {
   std::vector<std::pair<std::string, std::vector<int>>> shapes;
   std::vector<std::vector<float>> tensors;  // in file order
 
-  TinyNet(bool is_causal, unsigned seed) : causal(is_causal) {
+  // The optional tempo head (0: none).
+  int tempo_hidden = 0, tempo_lo = 28, tempo_hi = 40, tempo_window = 150;
+
+  TinyNet(bool is_causal, unsigned seed, int with_tempo_hidden = 0) : causal(is_causal), tempo_hidden(with_tempo_hidden) {
     bands = LogSpectrogram().bands();
     std::mt19937 rng(seed);
     std::normal_distribution<float> n(0.0f, 0.4f);
@@ -54,6 +57,13 @@ struct TinyNet {
     }
     add("head.weight", {2, channels, 1});
     add("head.bias", {2});
+    if (tempo_hidden) {
+      const int classes = tempo_hi - tempo_lo + 1;
+      add("tempo.conv.weight", {tempo_hidden, channels, 1});
+      add("tempo.conv.bias", {tempo_hidden});
+      add("tempo.out.weight", {classes, tempo_hidden});
+      add("tempo.out.bias", {classes});
+    }
   }
 
   std::string header(const std::string& arch = "tcn") const {
@@ -62,7 +72,12 @@ struct TinyNet {
       << R"(,"channels":)" << channels << R"(,"kernel":)" << kernel << R"(,"input_kernel":)" << input_kernel
       << R"(,"dilations":[)";
     for (std::size_t i = 0; i < dilations.size(); ++i) h << (i ? "," : "") << dilations[i];
-    h << R"(],"outputs":["beat","downbeat"],"features":{"sample_rate":44100,"frame":2048,"hop":441,)"
+    if (tempo_hidden)
+      h << R"(],"outputs":["beat","downbeat","tempo"],"tempo_hidden":)" << tempo_hidden << R"(,"tempo_intervals":[)"
+        << tempo_lo << "," << tempo_hi << R"(],"tempo_window":)" << tempo_window << R"(,"features":)";
+    else
+      h << R"(],"outputs":["beat","downbeat"],"features":)";
+    h << R"({"sample_rate":44100,"frame":2048,"hop":441,)"
       << R"("min_freq_hz":30.0,"max_freq_hz":17000.0,"bands_per_octave":12,"log_gain":1000.0},"tensors":[)";
     for (std::size_t i = 0; i < shapes.size(); ++i) {
       h << (i ? "," : "") << "[\"" << shapes[i].first << "\",[";
@@ -92,8 +107,10 @@ struct TinyNet {
   }
   std::string bytes() const { return bytes(header()); }
 
-  // The forward pass written out as plain loops, in double.
-  std::vector<std::array<double, 2>> reference(const FeatureMatrix& f) const {
+  // The forward pass written out as plain loops, in double; with a tempo
+  // head, `tempo` gets its log probabilities per row of 100 frames.
+  std::vector<std::array<double, 2>> reference(const FeatureMatrix& f,
+                                               std::vector<std::vector<double>>* tempo = nullptr) const {
     const int T = int(f.frames()), C = channels;
     std::size_t ti = 0;
     const auto& mean = tensors[ti++];
@@ -151,6 +168,38 @@ struct TinyNet {
         }
       return out;
     }();
+    if (tempo_hidden && tempo) {
+      const auto& cw = tensors[ti++];
+      const auto& cb = tensors[ti++];
+      const auto& ow = tensors[ti++];
+      const auto& ob = tensors[ti++];
+      Mat u = make(tempo_hidden, T);
+      for (int j = 0; j < tempo_hidden; ++j)
+        for (int t = 0; t < T; ++t) {
+          double s = cb[std::size_t(j)];
+          for (int c = 0; c < C; ++c) s += cw[std::size_t(j * C + c)] * h[std::size_t(c)][std::size_t(t)];
+          u[std::size_t(j)][std::size_t(t)] = elu(s);
+        }
+      const int classes = tempo_hi - tempo_lo + 1;
+      for (int t = 0; t < T; t += 100) {
+        const int lo = causal ? std::max(0, t + 1 - tempo_window) : std::max(0, t - tempo_window / 2);
+        const int hi = causal ? t + 1 : std::min(T, t + tempo_window - tempo_window / 2);
+        std::vector<double> logit(static_cast<std::size_t>(classes));
+        for (int k = 0; k < classes; ++k) {
+          double s = ob[std::size_t(k)];
+          for (int j = 0; j < tempo_hidden; ++j) {
+            double avg = 0.0;
+            for (int v = lo; v < hi; ++v) avg += u[std::size_t(j)][std::size_t(v)];
+            s += ow[std::size_t(k * tempo_hidden + j)] * avg / (hi - lo);
+          }
+          logit[std::size_t(k)] = s;
+        }
+        double z = 0.0;
+        for (double v : logit) z += std::exp(v);
+        for (double& v : logit) v -= std::log(z);
+        tempo->push_back(logit);
+      }
+    }
     std::vector<std::array<double, 2>> out(static_cast<std::size_t>(T));
     for (int t = 0; t < T; ++t)
       for (int o = 0; o < 2; ++o) out[std::size_t(t)][std::size_t(o)] = 1.0 / (1.0 + std::exp(-logits[std::size_t(o)][std::size_t(t)]));
@@ -208,6 +257,38 @@ TEST(BeatNetwork, InferenceEqualsAPlainLoopForwardPass) {
   }
 }
 
+TEST(BeatNetwork, TheTempoHeadEqualsAPlainLoopOverItsWindows) {
+  for (bool causal : {false, true}) {
+    const TinyNet tiny(causal, causal ? 5u : 6u, 4);
+    test::TempDir dir;
+    write(dir.file("net.rdnn"), tiny.bytes());
+    const auto net = BeatNetwork::load(dir.file("net.rdnn"));
+    ASSERT_TRUE(net->has_tempo_head());
+    EXPECT_EQ(net->parameters(), [&] {
+      std::size_t n = 0;
+      for (const auto& t : tiny.tensors) n += t.size();
+      return n - 2 * std::size_t(tiny.bands);  // the input normalisation is not a parameter
+    }());
+    const FeatureMatrix f = log_spectrogram(test::drum_pattern(120.0, 4.5), net->features());
+    const Activations a = net->run(f);
+    std::vector<std::vector<double>> ref;
+    const auto beats = tiny.reference(f, &ref);
+    ASSERT_EQ(a.tempo.classes, tiny.tempo_hi - tiny.tempo_lo + 1);
+    ASSERT_EQ(a.tempo.rows(), ref.size());
+    double worst = 0.0;
+    for (std::size_t r = 0; r < ref.size(); ++r)
+      for (int k = 0; k < a.tempo.classes; ++k)
+        worst = std::max(worst, std::abs(a.tempo.at(r * 100, tiny.tempo_lo + k) - ref[r][std::size_t(k)]));
+    EXPECT_LT(worst, 1e-4) << (causal ? "causal" : "non-causal");
+    // A period outside the classes is as unlikely as the least likely class.
+    float least = 0.0f;
+    for (int k = 0; k < a.tempo.classes; ++k) least = std::min(least, a.tempo.at(0, tiny.tempo_lo + k));
+    EXPECT_EQ(a.tempo.at(0, tiny.tempo_hi + 5), least);
+    // The beat outputs are the same with the head as without.
+    for (std::size_t t = 0; t < beats.size(); ++t) ASSERT_NEAR(a.beat[t], beats[t][0], 1e-4);
+  }
+}
+
 TEST(BeatNetwork, StreamingGivesTheOfflineActivations) {
   const TinyNet tiny(true, 9u);
   test::TempDir dir;
@@ -260,6 +341,18 @@ TEST(BeatNetwork, ACorruptFileIsAOneLineErrorNamingTheFile) {
   TinyNet nan = tiny;
   nan.tensors[4][0] = std::nanf("");
   cases.push_back({"nan", nan.bytes(), "NaN"});
+  const TinyNet with_tempo(false, 2u, 3);
+  // A tempo head's weights behind a header that does not list them.
+  cases.push_back({"outputs", with_tempo.bytes(tiny.header()), "bytes of weights, its shapes need"});
+  TinyNet tempo_shape = with_tempo;
+  tempo_shape.shapes.back().second[0] = 5;  // tempo.out.bias: 5 classes where [28, 40] makes 13
+  cases.push_back({"tempo shape", tempo_shape.bytes(), "'tempo.out.bias' has the wrong shape"});
+  TinyNet tempo_range = with_tempo;
+  tempo_range.tempo_hi = tempo_range.tempo_lo;
+  cases.push_back({"tempo range", tempo_range.bytes(), "tempo_intervals' last must be in"});
+  std::string unknown = tiny.header();
+  unknown.replace(unknown.find(R"("downbeat"])"), 11, R"("downbeat","key"])");
+  cases.push_back({"unknown output", tiny.bytes(unknown), "network outputs must be"});
   for (const Case& c : cases) {
     const std::string path = dir.file(c.name + ".rdnn");
     write(path, c.bytes);

@@ -80,12 +80,31 @@ struct FeatureMatrix {
 /// Whole-signal convenience: samples at cfg.sample_rate, one frame per full hop.
 FeatureMatrix log_spectrogram(std::span<const float> samples, const SpectrogramConfig& cfg = {});
 
+/// A tempo head's answer (Böck & Davies 2020's third output): for every
+/// `stride` frames, the log probability of each beat period from
+/// min_interval to min_interval + classes - 1 frames, judged from the
+/// frames around it (a window as long as a training segment).
+struct TempoActivation {
+  int min_interval = 0;
+  int classes = 0;               ///< 0: the network has no tempo head
+  int stride = 100;              ///< frames per row
+  std::vector<float> log_prob;   ///< rows x classes, row-major
+  bool empty() const { return classes == 0 || log_prob.empty(); }
+  std::size_t rows() const { return classes > 0 ? log_prob.size() / std::size_t(classes) : 0; }
+  /// The nearest row's log probability of a beat period of `interval`
+  /// frames; a period outside the classes gets the row's least likely class.
+  float at(std::size_t frame, int interval) const;
+  /// The most likely beat period [frames] of the row nearest `frame`.
+  int most_likely_interval(std::size_t frame) const;
+};
+
 /// Per-frame network outputs in [0, 1].
 struct Activations {
   double frame_rate_hz = 100.0;
   Seconds frame_offset_s = 0.0;  ///< time of frame 0
   std::vector<float> beat;
   std::vector<float> downbeat;
+  TempoActivation tempo;         ///< empty unless the network has a tempo head
   std::size_t frames() const { return beat.size(); }
 };
 
@@ -109,6 +128,7 @@ class BeatNetwork {
   const SpectrogramConfig& features() const;
   int bands() const;
   bool causal() const;            ///< output at frame t sees frames <= t only
+  bool has_tempo_head() const;
   int receptive_field() const;    ///< frames each side (non-causal) or back (causal)
   std::size_t parameters() const;
   const std::string& description() const;  ///< what trained it (from the file)
@@ -165,6 +185,11 @@ struct BeatDbnConfig {
   Bpm prior_bpm = 100.0;
   double prior_octaves = 1.0;       ///< the prior's standard deviation
   double prior_weight = 0.0;        ///< per frame, in log-probability units
+  /// With a network's tempo head (Activations::tempo): its log probability
+  /// of each state's beat period, times this, is added to every frame's
+  /// score, so the level the beat activation leaves open goes to the tempo
+  /// the head heard. 0 ignores the head.
+  double tempo_head_weight = 0.0;
   /// Only the span from the first to the last frame whose activation reaches
   /// this is decoded, so no beat is placed in the silence before or after
   /// the music (madmom's threshold).
@@ -176,7 +201,10 @@ struct BeatDbnConfig {
 
 /// Offline Viterbi decoding of beat activations: beat frames (fractional,
 /// peak-interpolated), ascending.
-std::vector<double> decode_beats_dbn(std::span<const float> beat_activation, const BeatDbnConfig& cfg = {});
+/// `tempo` (may be null or empty): a tempo head's answer over the same
+/// frames, weighed by cfg.tempo_head_weight.
+std::vector<double> decode_beats_dbn(std::span<const float> beat_activation, const BeatDbnConfig& cfg = {},
+                                     const TempoActivation* heard_tempo = nullptr);
 
 /// Meter and downbeats from the downbeat activation at the beats: a small HMM
 /// over (meter, beat-in-bar) along the beats. Returns the meter (3 or 4) and

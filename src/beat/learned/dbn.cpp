@@ -35,6 +35,8 @@ void BeatDbnConfig::validate() const {
   require(std::isfinite(prior_bpm) && prior_bpm > 0.0, "prior_bpm", "positive", prior_bpm);
   require(std::isfinite(prior_octaves) && prior_octaves > 0.0, "prior_octaves", "positive", prior_octaves);
   require(std::isfinite(prior_weight) && prior_weight >= 0.0, "prior_weight", ">= 0", prior_weight);
+  require(std::isfinite(tempo_head_weight) && tempo_head_weight >= 0.0, "tempo_head_weight", ">= 0",
+          tempo_head_weight);
   require(std::isfinite(threshold) && threshold >= 0.0f && threshold < 1.0f, "threshold", "in [0, 1)", threshold);
 }
 
@@ -82,7 +84,22 @@ double DbnModel::bpm(std::size_t tempo, double frame_rate_hz) const { return 60.
 
 }  // namespace detail
 
-std::vector<double> decode_beats_dbn(std::span<const float> all, const BeatDbnConfig& cfg) {
+float TempoActivation::at(std::size_t frame, int interval) const {
+  const std::size_t r = std::min(rows() - 1, (frame + std::size_t(stride) / 2) / std::size_t(stride));
+  const float* row = log_prob.data() + r * std::size_t(classes);
+  const int k = interval - min_interval;
+  if (k >= 0 && k < classes) return row[k];
+  return *std::min_element(row, row + classes);
+}
+
+int TempoActivation::most_likely_interval(std::size_t frame) const {
+  const std::size_t r = std::min(rows() - 1, (frame + std::size_t(stride) / 2) / std::size_t(stride));
+  const float* row = log_prob.data() + r * std::size_t(classes);
+  return min_interval + int(std::max_element(row, row + classes) - row);
+}
+
+std::vector<double> decode_beats_dbn(std::span<const float> all, const BeatDbnConfig& cfg,
+                                     const TempoActivation* heard_tempo) {
   const detail::DbnModel m(cfg);
   std::size_t first = 0, end = all.size();
   while (first < end && all[first] < cfg.threshold) ++first;
@@ -104,13 +121,16 @@ std::vector<double> decode_beats_dbn(std::span<const float> all, const BeatDbnCo
       if (std::isfinite(m.log_trans[i * n + j])) from_lo[j] = std::min(from_lo[j], i), from_hi[j] = i + 1;
   }
   const double lambda = cfg.observation_lambda;
+  const bool heard = heard_tempo && !heard_tempo->empty() && cfg.tempo_head_weight > 0.0;
   auto observe = [&](std::size_t t) {
     const double a = std::clamp(double(act[t]), 1e-6, 1.0 - 1e-6);
     const double at = std::log(a), off = std::log((1.0 - a) / (lambda - 1.0));
     for (std::size_t i = 0; i < n; ++i) {
       double* s = score.data() + m.offset[i];
       const int len = m.interval[i];
-      const double base = off + m.prior[i], gain = at - off;
+      double base = off + m.prior[i];
+      if (heard) base += cfg.tempo_head_weight * heard_tempo->at(first + t, len);
+      const double gain = at - off;
       for (int k = 0; k < len; ++k) s[k] += base;
       // The beat region: positions 0..after-1 and len-before..len-1.
       for (int p = -m.before[i]; p < m.after[i]; ++p) s[((head[i] + p) % len + len) % len] += gain;

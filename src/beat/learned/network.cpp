@@ -35,6 +35,34 @@ void conv(const std::vector<Eigen::MatrixXf>& taps, const Eigen::VectorXf& bias,
   }
 }
 
+// The tempo head over windows of tempo_window frames, one row per stride:
+// centred on the row's frame (a non-causal net, as in training, where the
+// window was the segment), or ending at it (causal). Prefix sums in double
+// so the means of an hour of frames stay exact enough.
+TempoActivation tempo_rows(const BeatNetwork::Weights& w, const Eigen::MatrixXf& u) {
+  TempoActivation out;
+  out.min_interval = w.tempo_min_interval;
+  out.classes = w.tempo_classes();
+  const std::size_t T = std::size_t(u.cols()), H = std::size_t(u.rows()), stride = std::size_t(out.stride);
+  Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(Eigen::Index(H), Eigen::Index(T + 1));
+  for (std::size_t t = 0; t < T; ++t) sum.col(Eigen::Index(t + 1)) = sum.col(Eigen::Index(t)) + u.col(Eigen::Index(t)).cast<double>();
+  const std::size_t W = std::size_t(w.tempo_window), rows = (T - 1) / stride + 1;
+  out.log_prob.resize(rows * std::size_t(out.classes));
+  Eigen::VectorXf mean, logit;
+  for (std::size_t r = 0; r < rows; ++r) {
+    const std::size_t t = r * stride;
+    const std::size_t lo = w.causal ? (t + 1 > W ? t + 1 - W : 0) : (t > W / 2 ? t - W / 2 : 0);
+    const std::size_t hi = w.causal ? t + 1 : std::min(T, t + (W - W / 2));
+    mean = ((sum.col(Eigen::Index(hi)) - sum.col(Eigen::Index(lo))) / double(hi - lo)).cast<float>();
+    logit.noalias() = w.tempo_out * mean;
+    logit += w.tempo_out_b;
+    const float top = logit.maxCoeff();
+    const float lse = top + std::log((logit.array() - top).exp().sum());
+    for (int k = 0; k < out.classes; ++k) out.log_prob[r * std::size_t(out.classes) + std::size_t(k)] = logit(k) - lse;
+  }
+  return out;
+}
+
 }  // namespace
 
 BeatNetwork::BeatNetwork() : w_(std::make_unique<Weights>()) {}
@@ -42,6 +70,7 @@ BeatNetwork::~BeatNetwork() = default;
 const SpectrogramConfig& BeatNetwork::features() const { return w_->features; }
 int BeatNetwork::bands() const { return w_->bands; }
 bool BeatNetwork::causal() const { return w_->causal; }
+bool BeatNetwork::has_tempo_head() const { return w_->tempo_hidden > 0; }
 const std::string& BeatNetwork::description() const { return w_->description; }
 const BeatNetwork::Weights& BeatNetwork::weights() const { return *w_; }
 
@@ -57,7 +86,9 @@ std::size_t BeatNetwork::parameters() const {
   const Weights& w = *w_;
   std::size_t n = std::size_t(w.channels) * (std::size_t(w.bands) * std::size_t(w.input_kernel) + 1);
   n += w.blocks.size() * std::size_t(w.channels) * (std::size_t(w.channels) * std::size_t(w.kernel + 1) + 2);
-  return n + 2 * std::size_t(w.channels) + 2;
+  n += 2 * std::size_t(w.channels) + 2;
+  const std::size_t H = std::size_t(w.tempo_hidden), K = std::size_t(w.tempo_classes());
+  return n + H * (std::size_t(w.channels) + 1) + K * (H + 1);
 }
 
 Activations BeatNetwork::run(const FeatureMatrix& f) const {
@@ -74,6 +105,9 @@ Activations BeatNetwork::run(const FeatureMatrix& f) const {
   const std::size_t rf = std::size_t(receptive_field());
   const std::size_t before = rf, after = w.causal ? 0 : rf;
   Eigen::MatrixXf x, h, y, z;
+  // The tempo head's per-frame features, kept whole: averaging them over a
+  // window needs frames from neighbouring chunks.
+  Eigen::MatrixXf u(w.tempo_hidden, w.tempo_hidden ? Eigen::Index(T) : 0);
   for (std::size_t start = 0; start < T; start += kChunk) {
     const std::size_t end = std::min(T, start + kChunk);
     const std::size_t lo = start > before ? start - before : 0, hi = std::min(T, end + after);
@@ -96,7 +130,14 @@ Activations BeatNetwork::run(const FeatureMatrix& f) const {
       a.beat[t] = 1.0f / (1.0f + std::exp(-y(0, c)));
       a.downbeat[t] = 1.0f / (1.0f + std::exp(-y(1, c)));
     }
+    if (w.tempo_hidden) {
+      auto block = u.middleCols(Eigen::Index(start), Eigen::Index(end - start));
+      block.noalias() = w.tempo_conv * h.middleCols(Eigen::Index(start - lo), Eigen::Index(end - start));
+      block.colwise() += w.tempo_conv_b;
+      elu(block);
+    }
   }
+  if (w.tempo_hidden && T > 0) a.tempo = tempo_rows(w, u);
   return a;
 }
 

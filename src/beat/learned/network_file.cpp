@@ -5,12 +5,17 @@
 //   uint32    n, the header's length
 //   n bytes   header, JSON: {"arch": "tcn", "causal", "bands", "channels",
 //             "kernel", "input_kernel", "dilations": [...], "outputs":
-//             ["beat", "downbeat"], "features": {SpectrogramConfig's fields},
+//             ["beat", "downbeat"] or ["beat", "downbeat", "tempo"],
+//             "features": {SpectrogramConfig's fields},
 //             "tensors": [[name, [shape...]], ...], "description"}
+//             With "tempo" also "tempo_hidden", "tempo_intervals": [lo, hi]
+//             (the classes' beat periods in frames) and "tempo_window"
+//             (the frames averaged, a training segment's length).
 //   float32   every tensor in the header's order, row-major (PyTorch's)
 //   uint64    FNV-1a 64 of every byte before it
 //
 // train/export_weights.py writes it. Every check names the file and the fault.
+#include <algorithm>
 #include <climits>
 #include <cmath>
 #include <cstdint>
@@ -101,7 +106,17 @@ struct NetworkLoader {
       w.features.max_freq_hz = f.at("max_freq_hz").get<double>();
       w.features.bands_per_octave = whole(f.at("bands_per_octave"), "bands_per_octave");
       w.features.log_gain = f.at("log_gain").get<double>();
-      if (h.at("outputs") != nlohmann::json({"beat", "downbeat"})) r.fail("network outputs must be [beat, downbeat]");
+      const auto& outputs = h.at("outputs");
+      if (outputs == nlohmann::json({"beat", "downbeat", "tempo"})) {
+        w.tempo_hidden = whole(h.at("tempo_hidden"), "tempo_hidden");
+        const auto& iv = h.at("tempo_intervals");
+        if (!iv.is_array() || iv.size() != 2) r.fail("beat network header: \"tempo_intervals\" is not [lo, hi]");
+        w.tempo_min_interval = whole(iv[0], "tempo_intervals");
+        w.tempo_max_interval = whole(iv[1], "tempo_intervals");
+        w.tempo_window = whole(h.at("tempo_window"), "tempo_window");
+      } else if (outputs != nlohmann::json({"beat", "downbeat"})) {
+        r.fail("network outputs must be [beat, downbeat] or [beat, downbeat, tempo]");
+      }
     } catch (const Error&) {
       throw;
     } catch (const std::exception& e) {
@@ -124,6 +139,13 @@ struct NetworkLoader {
     in_range(w.input_kernel, 1, 15, "input_kernel");
     in_range(int(w.dilations.size()), 0, 32, "layer count");
     for (int d : w.dilations) in_range(d, 1, 4096, "dilation");
+    if (w.tempo_hidden) {
+      in_range(w.tempo_hidden, 1, 512, "tempo_hidden");
+      in_range(w.tempo_min_interval, 2, 1000, "tempo_intervals' first");
+      in_range(w.tempo_max_interval, w.tempo_min_interval + 1, std::min(1000, w.tempo_min_interval + 511),
+               "tempo_intervals' last");
+      in_range(w.tempo_window, 1, 1000000, "tempo_window");
+    }
     if (!w.causal && (w.kernel % 2 == 0 || w.input_kernel % 2 == 0))
       r.fail("a non-causal network needs odd kernels");
 
@@ -140,6 +162,13 @@ struct NetworkLoader {
     }
     expect.push_back({"head.weight", {2, C, 1}});
     expect.push_back({"head.bias", {2}});
+    const int H = w.tempo_hidden, Kt = w.tempo_classes();
+    if (H) {
+      expect.push_back({"tempo.conv.weight", {H, C, 1}});
+      expect.push_back({"tempo.conv.bias", {H}});
+      expect.push_back({"tempo.out.weight", {Kt, H}});
+      expect.push_back({"tempo.out.bias", {Kt}});
+    }
     nlohmann::json tensors;
     try {
       tensors = h.at("tensors");
@@ -196,6 +225,13 @@ struct NetworkLoader {
     auto hw = take(std::size_t(2 * C));
     auto hb = take(2);
     w.set_head(hw, hb);
+    if (H) {
+      auto cw = take(std::size_t(H * C));
+      auto cb = take(std::size_t(H));
+      auto ow = take(std::size_t(Kt * H));
+      auto ob = take(std::size_t(Kt));
+      w.set_tempo_head(cw, cb, ow, ob);
+    }
     return net;
   }
 };

@@ -30,6 +30,13 @@ struct BeatNetwork::Weights {
   std::vector<Block> blocks;
   Eigen::MatrixXf head;  // 2 x channels
   Eigen::VectorXf head_b;
+  // The optional tempo head (tempo_hidden 0: none): ELU(tempo_conv h + b)
+  // per frame, averaged over tempo_window frames, then tempo_out: one logit
+  // per beat period tempo_min_interval.. tempo_max_interval [frames].
+  int tempo_hidden = 0, tempo_min_interval = 0, tempo_max_interval = 0, tempo_window = 0;
+  Eigen::MatrixXf tempo_conv, tempo_out;  // hidden x channels, classes x hidden
+  Eigen::VectorXf tempo_conv_b, tempo_out_b;
+  int tempo_classes() const { return tempo_hidden ? tempo_max_interval - tempo_min_interval + 1 : 0; }
 
   /// Frame offset of tap k of a kernel of `taps` at dilation d: centred
   /// (non-causal) or ending at the current frame (causal).
@@ -60,6 +67,13 @@ struct BeatNetwork::Weights {
   void set_head(const std::vector<float>& hw, const std::vector<float>& hb) {
     head = taps(hw, 2, channels, 1)[0];
     head_b = vec(hb);
+  }
+  void set_tempo_head(const std::vector<float>& cw, const std::vector<float>& cb, const std::vector<float>& ow,
+                      const std::vector<float>& ob) {
+    tempo_conv = taps(cw, tempo_hidden, channels, 1)[0];
+    tempo_conv_b = vec(cb);
+    tempo_out = taps(ow, tempo_classes(), tempo_hidden, 1)[0];  // a Linear's [out, in] is a 1-tap conv's
+    tempo_out_b = vec(ob);
   }
 };
 

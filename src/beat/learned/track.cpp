@@ -77,7 +77,7 @@ Beats beats_from_activations(const Activations& act, Seconds duration_s, const L
   }
   BeatDbnConfig dcfg = cfg.dbn;
   dcfg.frame_rate_hz = act.frame_rate_hz;
-  const std::vector<double> frames = decode_beats_dbn(act.beat, dcfg);
+  const std::vector<double> frames = decode_beats_dbn(act.beat, dcfg, &act.tempo);
   std::vector<double> kept;
   for (double f : frames) {
     const double t = f / act.frame_rate_hz + act.frame_offset_s;

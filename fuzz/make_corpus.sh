@@ -93,41 +93,46 @@ PY
 # The URDF: the toy robot's (tests/fixtures).
 cp tests/fixtures/toy_robot/urdf/toy.urdf "$c/urdf/toy.urdf"
 
-# The beat network: a tiny valid one with the shipped file's feature
-# settings and header layout (data/beat_tcn_causal.rdnn is 200 KB), and the
-# first bytes of the shipped file (refused: truncated).
+# The beat network: tiny valid ones with the shipped file's feature
+# settings and header layout (data/beat_tcn_causal.rdnn is 200 KB), one with
+# a tempo head, and the first bytes of the shipped file (refused: truncated).
 python3 - "$c" <<'PY'
 import json, struct, sys
 c = sys.argv[1]
 raw = open('data/beat_tcn_causal.rdnn', 'rb').read()
 hlen = struct.unpack('<I', raw[12:16])[0]
-h = json.loads(raw[16:16 + hlen])
 def fnv(b):
     x = 1469598103934665603
     for v in b: x = ((x ^ v) * 1099511628211) & 0xffffffffffffffff
     return x
-B, C, K, IK, dil = h['bands'], 1, 2, 1, [1]
-h.update(channels=C, kernel=K, input_kernel=IK, dilations=dil, causal=True, description='fuzz seed')
-t = [['input_mean', [B]], ['input_std', [B]], ['conv0.weight', [C, B, IK]], ['conv0.bias', [C]]]
-for l in range(len(dil)):
-    t += [[f'blocks.{l}.dil.weight', [C, C, K]], [f'blocks.{l}.dil.bias', [C]],
-          [f'blocks.{l}.mix.weight', [C, C, 1]], [f'blocks.{l}.mix.bias', [C]]]
-t += [['head.weight', [2, C, 1]], ['head.bias', [2]]]
-h['tensors'] = t
-hdr = json.dumps(h, separators=(',', ':')).encode()
-n = 0
-for _, s in t:
-    k = 1
-    for d in s: k *= d
-    n += k
-body = b''.join(struct.pack('<f', 0.0 if i >= B or i >= n else 0.0) for i in range(n))
-# input_std (the second B floats) must be positive
-vals = [0.0] * n
-for i in range(B, 2 * B): vals[i] = 1.0
-body = struct.pack(f'<{n}f', *vals)
-out = b'RDBEATNN' + struct.pack('<II', 1, len(hdr)) + hdr + body
-out += struct.pack('<Q', fnv(out))
-open(f'{c}/beat_network/tiny_causal.rdnn', 'wb').write(out)
+def tiny(tempo):
+    h = json.loads(raw[16:16 + hlen])
+    B, C, K, IK, dil = h['bands'], 1, 2, 1, [1]
+    h.update(channels=C, kernel=K, input_kernel=IK, dilations=dil, causal=True, description='fuzz seed')
+    t = [['input_mean', [B]], ['input_std', [B]], ['conv0.weight', [C, B, IK]], ['conv0.bias', [C]]]
+    for l in range(len(dil)):
+        t += [[f'blocks.{l}.dil.weight', [C, C, K]], [f'blocks.{l}.dil.bias', [C]],
+              [f'blocks.{l}.mix.weight', [C, C, 1]], [f'blocks.{l}.mix.bias', [C]]]
+    t += [['head.weight', [2, C, 1]], ['head.bias', [2]]]
+    if tempo:
+        h.update(outputs=['beat', 'downbeat', 'tempo'], tempo_hidden=1, tempo_intervals=[28, 30], tempo_window=10)
+        t += [['tempo.conv.weight', [1, C, 1]], ['tempo.conv.bias', [1]], ['tempo.out.weight', [3, 1]],
+              ['tempo.out.bias', [3]]]
+    h['tensors'] = t
+    hdr = json.dumps(h, separators=(',', ':')).encode()
+    n = 0
+    for _, s in t:
+        k = 1
+        for d in s: k *= d
+        n += k
+    # input_std (the second B floats) must be positive
+    vals = [0.0] * n
+    for i in range(B, 2 * B): vals[i] = 1.0
+    body = struct.pack(f'<{n}f', *vals)
+    out = b'RDBEATNN' + struct.pack('<II', 1, len(hdr)) + hdr + body
+    return out + struct.pack('<Q', fnv(out))
+open(f'{c}/beat_network/tiny_causal.rdnn', 'wb').write(tiny(False))
+open(f'{c}/beat_network/tiny_tempo.rdnn', 'wb').write(tiny(True))
 open(f'{c}/beat_network/shipped_head.rdnn', 'wb').write(raw[:16 + hlen + 64])
 PY
 du -sh "$c"; find "$c" -type f | wc -l

@@ -33,16 +33,9 @@ int main(int argc, char** argv) {
       scfg.sample_rate = cfg.sample_rate;
       robodance::audio::MonoStream stream(path, scfg);
       robodance::beat::LogSpectrogram spec(cfg);
-      std::vector<float> data, pending;
-      for (auto block = stream.next(); !block.empty(); block = stream.next()) {
-        pending.insert(pending.end(), block.begin(), block.end());
-        std::size_t used = 0;
-        for (; used + std::size_t(cfg.hop) <= pending.size(); used += std::size_t(cfg.hop)) {
-          const auto f = spec.push(std::span<const float>(pending).subspan(used, std::size_t(cfg.hop)));
-          data.insert(data.end(), f.begin(), f.end());
-        }
-        pending.erase(pending.begin(), pending.begin() + long(used));
-      }
+      robodance::beat::FeatureMatrix m;
+      for (auto block = stream.next(); !block.empty(); block = stream.next()) spec.push_samples(block, m);
+      const std::vector<float>& data = m.data;
       const std::int32_t bands = spec.bands(), frames = std::int32_t(data.size() / std::size_t(bands));
       const fs::path out = out_dir / (fs::path(path).stem().string() + ".feat");
       const fs::path tmp = out.string() + ".tmp";

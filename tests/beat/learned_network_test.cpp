@@ -236,6 +236,26 @@ TEST(LogSpectrogram, ASineLightsItsOwnBandAndFramesAreCentredAtTheDocumentedTime
   EXPECT_DOUBLE_EQ(cfg.frame_offset_s(), (441.0 - 1024.0) / 44100.0);
 }
 
+TEST(LogSpectrogram, BlocksOfAnySizeGiveTheWholeSignalsFrames) {
+  const auto x = test::drum_pattern(100.0, 2.0);
+  const FeatureMatrix whole = log_spectrogram(x);
+  LogSpectrogram spec;
+  FeatureMatrix pushed;
+  // Blocks shorter than a hop, a hop, longer, and one that ends mid-hop.
+  const std::size_t sizes[] = {1, 440, 441, 3000, 7, 0};
+  std::size_t at = 0;
+  for (std::size_t i = 0; at < x.size(); ++i) {
+    const std::size_t n = std::min(sizes[i % 6], x.size() - at);
+    spec.push_samples(std::span(x).subspan(at, n), pushed);
+    at += n;
+  }
+  EXPECT_EQ(pushed.bands, whole.bands);
+  EXPECT_EQ(pushed.data, whole.data);  // bit for bit
+  FeatureMatrix other;
+  other.bands = 3;
+  EXPECT_THROW(spec.push_samples(std::span(x).first(10), other), Error);
+}
+
 TEST(BeatNetwork, InferenceEqualsAPlainLoopForwardPass) {
   for (bool causal : {false, true}) {
     const TinyNet tiny(causal, causal ? 3u : 4u);

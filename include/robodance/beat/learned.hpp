@@ -51,6 +51,8 @@ struct SpectrogramConfig {
   void validate() const;  ///< throws Error("spectrogram: <field> must be ..., got X")
 };
 
+struct FeatureMatrix;
+
 /// Streaming log-filtered spectrogram: create once, push one hop, read one
 /// frame of bands(). Allocates nothing per push.
 class LogSpectrogram {
@@ -64,6 +66,9 @@ class LogSpectrogram {
   const SpectrogramConfig& config() const;
   /// Feeds exactly cfg.hop samples; returns bands() values, valid until the next push.
   std::span<const float> push(std::span<const float> hop);
+  /// Feeds any number of samples (a decoder's blocks): appends a frame to
+  /// `out` per complete hop and keeps the remainder for the next call.
+  void push_samples(std::span<const float> samples, FeatureMatrix& out);
 
  private:
   struct Impl;

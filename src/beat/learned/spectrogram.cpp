@@ -1,6 +1,7 @@
 // The learned tracker's input: per hop, one STFT frame becomes the log
 // magnitudes of a log-spaced filterbank (madmom's LogFilteredSpectrogram in
 // spirit). Sized in the constructor; push() allocates nothing.
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -32,6 +33,7 @@ struct LogSpectrogram::Impl {
   detail::LogFilterbank bank;
   float mag_scale;  // |X| * mag_scale = amplitude of a sine at that bin (Hann)
   std::vector<float> magnitude, sum, out;
+  std::vector<float> pending;  // push_samples' part of a hop
 
   explicit Impl(const SpectrogramConfig& c)
       : cfg((c.validate(), c)),
@@ -64,6 +66,28 @@ const SpectrogramConfig& LogSpectrogram::config() const { return impl_->cfg; }
 std::span<const float> LogSpectrogram::push(std::span<const float> hop) {
   util::check_size("spectrogram", "push needs exactly", std::size_t(impl_->cfg.hop), hop.size(), "samples");
   return impl_->push(hop);
+}
+
+void LogSpectrogram::push_samples(std::span<const float> samples, FeatureMatrix& out) {
+  const std::size_t hop = std::size_t(impl_->cfg.hop);
+  if (out.bands == 0) out.bands = bands();
+  util::check_size("spectrogram", "push_samples' feature matrix needs", std::size_t(bands()), std::size_t(out.bands),
+                   "bands");
+  auto append = [&](std::span<const float> h) {
+    const auto f = impl_->push(h);
+    out.data.insert(out.data.end(), f.begin(), f.end());
+  };
+  std::vector<float>& pending = impl_->pending;
+  std::size_t used = 0;
+  if (!pending.empty()) {
+    used = std::min(hop - pending.size(), samples.size());
+    pending.insert(pending.end(), samples.begin(), samples.begin() + long(used));
+    if (pending.size() < hop) return;
+    append(pending);
+    pending.clear();
+  }
+  for (; used + hop <= samples.size(); used += hop) append(samples.subspan(used, hop));
+  pending.insert(pending.end(), samples.begin() + long(used), samples.end());
 }
 
 FeatureMatrix log_spectrogram(std::span<const float> samples, const SpectrogramConfig& cfg) {

@@ -117,29 +117,12 @@ Beats track_learned(audio::MonoStream& stream, const BeatNetwork& net, const Lea
                                        std::to_string(sc.sample_rate));
   LogSpectrogram spec(sc);
   FeatureMatrix m;
-  m.bands = spec.bands();
-  std::vector<float> pending;
   std::size_t samples = 0;
-  const std::size_t hop = std::size_t(sc.hop);
   for (auto block = stream.next(); !block.empty(); block = stream.next()) {
     samples += block.size();
-    std::size_t used = 0;
-    if (!pending.empty()) {
-      const std::size_t n = std::min(hop - pending.size(), block.size());
-      pending.insert(pending.end(), block.begin(), block.begin() + long(n));
-      used = n;
-      if (pending.size() == hop) {
-        const auto f = spec.push(pending);
-        m.data.insert(m.data.end(), f.begin(), f.end());
-        pending.clear();
-      }
-    }
-    for (; used + hop <= block.size(); used += hop) {
-      const auto f = spec.push(block.subspan(used, hop));
-      m.data.insert(m.data.end(), f.begin(), f.end());
-    }
-    pending.insert(pending.end(), block.begin() + long(used), block.end());
+    spec.push_samples(block, m);
   }
+  m.bands = spec.bands();  // a stream too short for one hop still has bands
   return decode(m, double(samples) / sc.sample_rate, net, cfg);
 }
 

@@ -1,0 +1,140 @@
+// robodance_bench_learned_levels: how the learned tracker's metrical level
+// depends on the beat DBN's tempo-head weight. Runs the network once per
+// file, decodes its activations at every weight asked for, and prints per
+// weight the mean F-measure (mir_eval's: beats before 5 s dropped, +-70 ms)
+// and how many files came out at double, half or another level (median
+// beat interval against the annotation's, 8 % tolerance).
+//
+//   robodance_bench_learned_levels [--model FILE] [--weights 0,0.05,0.1] DIR...
+//
+// DIR holds NAME.{wav,flac,ogg,mp3} with NAME.beats (the corpora of
+// ../shared/corpus and train/render_midi.py's renders). The weights are
+// chosen on development sets (held-out MIDI, synth), never on the
+// recordings the README reports as validation.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "robodance/audio/decoder.hpp"
+#include "robodance/beat/learned.hpp"
+#include "robodance/error.hpp"
+
+namespace {
+namespace fs = std::filesystem;
+using namespace robodance;
+
+std::vector<double> read_beats(const fs::path& p) {
+  std::ifstream f(p);
+  std::vector<double> out;
+  std::string line;
+  while (std::getline(f, line)) {
+    std::istringstream s(line);
+    double t;
+    if (s >> t) out.push_back(t);
+  }
+  return out;
+}
+
+double f_measure(std::vector<double> ref, std::vector<double> est) {
+  auto trim = [](std::vector<double>& v) { v.erase(v.begin(), std::lower_bound(v.begin(), v.end(), 5.0)); };
+  trim(ref), trim(est);
+  if (ref.empty() || est.empty()) return 0.0;
+  // Greedy one-to-one matching in time order equals mir_eval's maximum
+  // matching when the window (70 ms) is under half the beat interval.
+  std::size_t i = 0, j = 0, hits = 0;
+  while (i < ref.size() && j < est.size()) {
+    const double d = est[j] - ref[i];
+    if (std::abs(d) <= 0.07) ++hits, ++i, ++j;
+    else if (d < 0) ++j;
+    else ++i;
+  }
+  const double p = double(hits) / double(est.size()), r = double(hits) / double(ref.size());
+  return p + r > 0 ? 2 * p * r / (p + r) : 0.0;
+}
+
+double median_interval(const std::vector<double>& b) {
+  std::vector<double> d;
+  for (std::size_t k = 1; k < b.size(); ++k) d.push_back(b[k] - b[k - 1]);
+  if (d.empty()) return 0.0;
+  std::nth_element(d.begin(), d.begin() + long(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string model;
+  std::vector<double> weights = {0.0, 0.02, 0.05, 0.1, 0.2};
+  std::vector<fs::path> dirs;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--model" && i + 1 < argc) {
+      model = argv[++i];
+    } else if (a == "--weights" && i + 1 < argc) {
+      weights.clear();
+      std::stringstream s(argv[++i]);
+      for (std::string w; std::getline(s, w, ',');) weights.push_back(std::stod(w));
+    } else {
+      dirs.push_back(a);
+    }
+  }
+  if (dirs.empty()) {
+    std::cerr << "usage: robodance_bench_learned_levels [--model FILE] [--weights W,W,...] DIR...\n";
+    return 2;
+  }
+  try {
+    const auto net = model.empty() ? beat::BeatNetwork::load_default() : beat::BeatNetwork::load(model);
+    if (!net->has_tempo_head()) std::cerr << "note: this network has no tempo head; every weight decodes alike\n";
+    struct Row {
+      double f = 0;
+      int dbl = 0, half = 0, other = 0;
+    };
+    std::vector<Row> rows(weights.size());
+    int files = 0;
+    for (const auto& dir : dirs) {
+      std::vector<fs::path> audio;
+      for (const auto& e : fs::directory_iterator(dir)) {
+        const auto ext = e.path().extension().string();
+        if ((ext == ".wav" || ext == ".flac" || ext == ".ogg" || ext == ".mp3") &&
+            fs::exists(fs::path(e.path()).replace_extension(".beats")))
+          audio.push_back(e.path());
+      }
+      std::sort(audio.begin(), audio.end());
+      for (const auto& path : audio) {
+        const auto ref = read_beats(fs::path(path).replace_extension(".beats"));
+        const auto samples = audio::load_mono(path.string(), net->features().sample_rate);
+        const beat::Activations act = net->run(beat::log_spectrogram(samples, net->features()));
+        const double dur = double(samples.size()) / net->features().sample_rate, ref_iv = median_interval(ref);
+        ++files;
+        std::printf("%-40s", path.filename().string().c_str());
+        for (std::size_t w = 0; w < weights.size(); ++w) {
+          beat::LearnedConfig cfg;
+          cfg.dbn.tempo_head_weight = weights[w];
+          const beat::Beats b = beat::beats_from_activations(act, dur, cfg);
+          const double f = f_measure(ref, b.times_s), ratio = median_interval(b.times_s) / ref_iv;
+          rows[w].f += f;
+          const char* level = "";
+          if (std::abs(ratio - 0.5) < 0.04) ++rows[w].dbl, level = "x2";
+          else if (std::abs(ratio - 2.0) < 0.16) ++rows[w].half, level = "/2";
+          else if (std::abs(ratio - 1.0) > 0.08) ++rows[w].other, level = "?";
+          std::printf(" %5.3f%-2s", f, level);
+        }
+        std::printf("\n");
+        std::fflush(stdout);
+      }
+    }
+    std::printf("\n| tempo_head_weight | files | mean F | double | half | other level |\n|---|---|---|---|---|---|\n");
+    for (std::size_t w = 0; w < weights.size(); ++w)
+      std::printf("| %g | %d | %.3f | %d | %d | %d |\n", weights[w], files, files ? rows[w].f / files : 0.0,
+                  rows[w].dbl, rows[w].half, rows[w].other);
+  } catch (const std::exception& e) {
+    std::cerr << "robodance_bench_learned_levels: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -14,6 +14,7 @@
 #include "robodance/beat/stft.hpp"
 #include "robodance/dance/plot.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/fixed.hpp"
 
 namespace robodance::cli {
 namespace {
@@ -44,18 +45,6 @@ beat::AnalyseConfig analyse_config(const BeatOptions& o) {
   cfg.method = beat::parse_method(o.method);
   cfg.realtime = o.realtime;
   return cfg;
-}
-
-std::string fmt3(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3f", v);
-  return buf;
-}
-
-std::string fmt1(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.1f", v);
-  return buf;
 }
 
 nlohmann::json to_json(const std::string& file, const beat::Beats& b, const beat::AnalyseConfig& cfg) {
@@ -116,12 +105,12 @@ void run_beats(const BeatOptions& o) {
     for (std::size_t i = 0; i < results.size(); ++i) {
       if (!results[i]) continue;
       int k = 0;
-      for (double t : results[i]->times_s) out << (many ? o.files[i] + "," : "") << ++k << "," << fmt3(t) << "\n";
+      for (double t : results[i]->times_s) out << (many ? o.files[i] + "," : "") << ++k << "," << util::fixed(t) << "\n";
     }
   } else {
     for (std::size_t i = 0; i < results.size(); ++i) {
       if (!results[i]) continue;
-      for (double t : results[i]->times_s) out << (many ? o.files[i] + "\t" : "") << fmt3(t) << "\n";
+      for (double t : results[i]->times_s) out << (many ? o.files[i] + "\t" : "") << util::fixed(t) << "\n";
     }
   }
   emit(o.output, out.str());
@@ -134,7 +123,7 @@ void run_tempo(const BeatOptions& o) {
   std::ostringstream out;
   for (std::size_t i = 0; i < results.size(); ++i) {
     if (!results[i]) continue;
-    const std::string bpm = results[i]->silent ? std::string("nan") : fmt1(results[i]->bpm);
+    const std::string bpm = results[i]->silent ? std::string("nan") : util::fixed(results[i]->bpm, 1);
     out << (o.files.size() > 1 ? o.files[i] + "\t" : "") << bpm << "\n";
   }
   emit(o.output, out.str());

@@ -12,12 +12,12 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
-#include <sstream>
 #include <thread>
 
 #include "robodance/error.hpp"
 #include "robodance/robot_ros/ros_convert.hpp"
 #include "robodance/robot_ros/ros_node.hpp"
+#include "robodance/util/fixed.hpp"
 
 namespace robodance::robot {
 
@@ -31,14 +31,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double seconds_since(SteadyClock::time_point t) {
   return std::chrono::duration<double>(SteadyClock::now() - t).count();
-}
-
-std::string fmt(double x, int digits = 3) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(digits);
-  s << x;
-  return s.str();
 }
 
 // "left_e1 is 0.120 rad away" for the worst joint of `arm` (or of all joints with arm < 0).
@@ -136,11 +128,11 @@ struct RosBackend::Impl {
     const double stamp = msg.header.stamp.toSec(), now = ros_bridge::ros_now_s();
     if (stamp == 0.0) return bad("a state with no header.stamp");
     if (now - stamp > cfg.state_timeout_s)
-      return bad("a state stamped " + fmt(now - stamp, 2) + " s ago (stale, or the robot's clock is behind)");
+      return bad("a state stamped " + util::fixed(now - stamp, 2) + " s ago (stale, or the robot's clock is behind)");
     if (stamp - now > cfg.state_timeout_s)
-      return bad("a state stamped " + fmt(stamp - now, 2) + " s ahead (is the robot's clock synchronised?)");
+      return bad("a state stamped " + util::fixed(stamp - now, 2) + " s ahead (is the robot's clock synchronised?)");
     if (stamp < last_stamp_s)
-      return bad("stamps went back " + fmt(last_stamp_s - stamp, 4) + " s (out of order)");
+      return bad("stamps went back " + util::fixed(last_stamp_s - stamp, 4) + " s (out of order)");
     last_stamp_s = stamp;
     skipped_states = 0;
     q_latest = q_scratch;
@@ -161,8 +153,8 @@ struct RosBackend::Impl {
       age = seconds_since(state_time);
     }
     if (age > cfg.state_max_age_s) {
-      fail(std::string(what) + ": the latest " + topic + " is " + fmt(age, 2) + " s old (more than " +
-           fmt(cfg.state_max_age_s, 2) + " s); nothing sent");
+      fail(std::string(what) + ": the latest " + topic + " is " + util::fixed(age, 2) + " s old (more than " +
+           util::fixed(cfg.state_max_age_s, 2) + " s); nothing sent");
       throw_fault();
     }
   }
@@ -211,13 +203,13 @@ struct RosBackend::Impl {
         skipped = skipped_states;
       }
       if (age > cfg.state_timeout_s && skipped > 0)
-        return topic + ": no state naming the arm joints for " + fmt(age, 2) + " s (" + std::to_string(skipped) +
+        return topic + ": no state naming the arm joints for " + util::fixed(age, 2) + " s (" + std::to_string(skipped) +
                " messages named none of them)";
       if (age > cfg.state_timeout_s)
-        return topic + " silent for " + fmt(age, 2) + " s (the robot stopped reporting)";
+        return topic + " silent for " + util::fixed(age, 2) + " s (the robot stopped reporting)";
       const double master_age = steady_now() - master_ok_s.load();
       if (master_age > cfg.master_timeout_s)
-        return "lost the ROS master at " + ros_bridge::master_uri() + " (no answer for " + fmt(master_age, 2) + " s)";
+        return "lost the ROS master at " + ros_bridge::master_uri() + " (no answer for " + util::fixed(master_age, 2) + " s)";
     }
     if (in_flight) {
       std::lock_guard<std::mutex> lock(client_mutex);
@@ -273,7 +265,7 @@ struct RosBackend::Impl {
           track_seen_s = now;
           track_moved = SteadyClock::now();
         } else if (seconds_since(track_moved) > cfg.clock_timeout_s) {
-          fail("the dance clock stopped at " + fmt(now) + " s for " + fmt(cfg.clock_timeout_s, 2) +
+          fail("the dance clock stopped at " + util::fixed(now) + " s for " + util::fixed(cfg.clock_timeout_s, 2) +
                " s (the music stopped?)");
           throw_fault();
         }
@@ -395,7 +387,7 @@ RosBackend::RosBackend(Model model, const RosBackendConfig& cfg)
     if (!m.clients[std::size_t(a)]->waitForServer(ros::Duration(std::max(remaining(), 0.01))))
       throw Error("ros backend", "no action server " +
                                      m.nh->resolveName(ros_bridge::action_name(cfg.action_namespace, Arm(a))) +
-                                     " within " + fmt(cfg.connect_timeout_s, 1) + " s (is the robot enabled?)");
+                                     " within " + util::fixed(cfg.connect_timeout_s, 1) + " s (is the robot enabled?)");
   while (true) {
     {
       std::lock_guard<std::mutex> lock(m.state_mutex);
@@ -405,7 +397,7 @@ RosBackend::RosBackend(Model model, const RosBackendConfig& cfg)
     if (remaining() <= 0.0)
       throw Error("ros backend", "no message on " + m.topic + " naming all " +
                                      std::to_string(m.model.nq()) + " arm joints within " +
-                                     fmt(cfg.connect_timeout_s, 1) + " s");
+                                     util::fixed(cfg.connect_timeout_s, 1) + " s");
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   m.epoch_s = ros_bridge::ros_now_s();
@@ -479,7 +471,7 @@ void RosBackend::go_to(const JointVector& q) {
   double no_sample = std::numeric_limits<double>::infinity();
   while (!m.goals_succeeded()) {
     if (m.clock() > give_up) {
-      m.fail("go_to: the goals did not finish within " + fmt(give_up - start, 1) + " s");
+      m.fail("go_to: the goals did not finish within " + util::fixed(give_up - start, 1) + " s");
       m.throw_fault();
     }
     m.wait_until(m.clock() + 0.005, nullptr, no_sample);
@@ -487,7 +479,7 @@ void RosBackend::go_to(const JointVector& q) {
   const JointVector reached = m.latest_state();
   const auto [j, err] = worst_joint(m.model, reached, q, -1);
   if (err > m.cfg.reach_tolerance_rad) {
-    m.fail("go_to: the arms stopped " + fmt(err) + " rad from the pose (" + m.model.joint(j).name + ")");
+    m.fail("go_to: the arms stopped " + util::fixed(err) + " rad from the pose (" + m.model.joint(j).name + ")");
     m.throw_fault();
   }
   m.homed = true;
@@ -502,7 +494,7 @@ MoveResult RosBackend::execute(const MoveCommand& cmd) {
   if (cmd.target.size() != m.model.nq() || cmd.from.size() != m.model.nq())
     throw Error("ros backend", "command of " + std::to_string(cmd.target.size()) + " joints for a model of " +
                                    std::to_string(m.model.nq()) + " (use make_move_command)");
-  if (!(cmd.duration_s > 0.0)) throw Error("ros backend", "command with duration " + fmt(cmd.duration_s) + " s");
+  if (!(cmd.duration_s > 0.0)) throw Error("ros backend", "command with duration " + util::fixed(cmd.duration_s) + " s");
 
   const double deadline = cmd.start_s + cmd.duration_s;
   double start = cmd.start_s;
@@ -526,7 +518,7 @@ MoveResult RosBackend::execute(const MoveCommand& cmd) {
   const JointVector now_q = m.latest_state();
   const auto [j, off] = worst_joint(m.model, now_q, cmd.from, -1);
   if (off > m.cfg.from_tolerance_rad) {
-    m.fail("refused a move checked from elsewhere: " + m.model.joint(j).name + " is " + fmt(off) +
+    m.fail("refused a move checked from elsewhere: " + m.model.joint(j).name + " is " + util::fixed(off) +
            " rad from the command's start");
     m.throw_fault();
   }

@@ -2,9 +2,9 @@
 #include "robodance/robot_ros/ros_convert.hpp"
 
 #include <cmath>
-#include <cstdio>
 
 #include "robodance/error.hpp"
+#include "robodance/util/fixed.hpp"
 
 namespace robodance::robot::ros_bridge {
 
@@ -43,12 +43,6 @@ control_msgs::FollowJointTrajectoryGoal make_goal(const Model& model, Arm arm,
 namespace {
 
 std::string value_name(double x) { return std::isnan(x) ? "NaN" : x > 0 ? "+inf" : "-inf"; }
-
-std::string fmt3(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3f", x);
-  return buf;
-}
 
 }  // namespace
 
@@ -94,8 +88,8 @@ JointStateReader::Outcome JointStateReader::read(const Model& model, const senso
     if (!std::isfinite(x)) return bad(msg.name[m] + " is " + value_name(x));
     const JointLimits& l = model.limits(index_[m]);
     if (x < l.lower - margin_ || x > l.upper + margin_)
-      return bad(msg.name[m] + " at " + fmt3(x) + " rad, beyond its limits " + fmt3(l.lower) + " .. " +
-                 fmt3(l.upper));
+      return bad(msg.name[m] + " at " + util::fixed(x) + " rad, beyond its limits " + util::fixed(l.lower) + " .. " +
+                 util::fixed(l.upper));
   }
   if (q.size() != model.nq()) q.resize(model.nq());
   for (std::size_t m = 0; m < n; ++m)

@@ -2,22 +2,14 @@
 #include "robodance/sim_robot/goal_check.hpp"
 
 #include <cmath>
-#include <sstream>
 
 #include "robodance/robot_ros/ros_convert.hpp"
+#include "robodance/util/fixed.hpp"
 
 namespace robodance::robot::ros_bridge {
 namespace {
 
 using Result = control_msgs::FollowJointTrajectoryResult;
-
-std::string fmt(double x) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(3);
-  s << x;
-  return s.str();
-}
 
 std::string value_name(double x) { return std::isnan(x) ? "NaN" : x > 0 ? "+inf" : "-inf"; }
 
@@ -79,13 +71,13 @@ GoalVerdict check_goal(const Model& model, Arm arm, const control_msgs::FollowJo
                       pk + ": " + traj.joint_names[c] + "'s velocity is " + value_name(p.velocities[c]));
       const JointLimits& l = model.limits(off + joint_of[c]);
       if (p.positions[c] < l.lower || p.positions[c] > l.upper)
-        return refuse(Result::INVALID_GOAL, pk + ": " + traj.joint_names[c] + " at " + fmt(p.positions[c]) +
-                                                " rad is beyond its limits " + fmt(l.lower) + " .. " + fmt(l.upper));
+        return refuse(Result::INVALID_GOAL, pk + ": " + traj.joint_names[c] + " at " + util::fixed(p.positions[c]) +
+                                                " rad is beyond its limits " + util::fixed(l.lower) + " .. " + util::fixed(l.upper));
     }
     const double t = p.time_from_start.toSec();
     if (k == 0 && t < 0.0) return refuse(Result::INVALID_GOAL, pk + " has a negative time_from_start");
     if (k > 0 && !(t > traj.points[k - 1].time_from_start.toSec()))
-      return refuse(Result::INVALID_GOAL, pk + "'s time_from_start (" + fmt(t) + " s) is not after point " +
+      return refuse(Result::INVALID_GOAL, pk + "'s time_from_start (" + util::fixed(t) + " s) is not after point " +
                                               std::to_string(k - 1) + "'s");
   }
 
@@ -95,7 +87,7 @@ GoalVerdict check_goal(const Model& model, Arm arm, const control_msgs::FollowJo
   const double start = stamp > 0.0 ? stamp : now_s;
   const double end = start + traj.points.back().time_from_start.toSec();
   if (end < now_s)
-    return refuse(Result::OLD_HEADER_TIMESTAMP, "trajectory: ended " + fmt(now_s - end) +
+    return refuse(Result::OLD_HEADER_TIMESTAMP, "trajectory: ended " + util::fixed(now_s - end) +
                                                     " s before it arrived (header.stamp in the past)");
 
   GoalVerdict v;

@@ -12,7 +12,6 @@
 #include <csignal>
 #include <limits>
 #include <mutex>
-#include <sstream>
 #include <thread>
 
 #include "robodance/error.hpp"
@@ -22,6 +21,7 @@
 #include "robodance/robot_ros/ros_convert.hpp"
 #include "robodance/robot_ros/ros_node.hpp"
 #include "robodance/sim_robot/goal_check.hpp"
+#include "robodance/util/fixed.hpp"
 
 namespace robodance::robot {
 
@@ -32,14 +32,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-std::string fmt(double x) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(3);
-  s << x;
-  return s.str();
-}
 
 }  // namespace
 
@@ -207,7 +199,7 @@ struct RosSimRobot::Impl {
     for (int i = 0; i < n; ++i)
       if (goal_tol[std::size_t(i)] > 0.0 && std::abs(end[i] - last[i]) > goal_tol[std::size_t(i)])
         return abort(server, rec, Result::GOAL_TOLERANCE_VIOLATED,
-                     names[std::size_t(i)] + " ended " + fmt(std::abs(end[i] - last[i])) + " rad from its goal");
+                     names[std::size_t(i)] + " ended " + util::fixed(std::abs(end[i] - last[i])) + " rad from its goal");
     end_record(rec, "SUCCEEDED", Result::SUCCESSFUL, "");
     Result res;
     res.error_code = Result::SUCCESSFUL;

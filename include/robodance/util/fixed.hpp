@@ -1,0 +1,20 @@
+/// \file fixed.hpp
+/// A number written with a fixed count of decimals, for messages and text
+/// output ("0.125", "-3.000"). std::to_chars, not a stream or printf: it
+/// ignores the locale, so a robot computer set to a comma locale still
+/// writes the numbers other tools read back.
+#pragma once
+#include <algorithm>
+#include <charconv>
+#include <string>
+
+namespace robodance::util {
+
+/// x with `digits` decimals (0..17); nan and inf as "nan", "inf", "-inf".
+inline std::string fixed(double x, int digits = 3) {
+  char buf[360];  // the largest double in full is 309 digits
+  const auto r = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::fixed, std::clamp(digits, 0, 17));
+  return r.ec == std::errc{} ? std::string(buf, r.ptr) : std::string("?");
+}
+
+}  // namespace robodance::util

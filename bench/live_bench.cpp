@@ -3,7 +3,10 @@
 // change, how far ahead beats and moves are known, the cost of learning a
 // tempo band, and CPU at real speed.
 //
-//   robodance_bench_live [--aubio] [--realtime FILE] [--precompute] FILE...
+//   robodance_bench_live [--learned] [--aubio] [--realtime FILE] [--precompute] FILE...
+//     --learned   the live learned tracker (causal network + DBN filter, as
+//                 `robodance live --method learned`); the offline column is
+//                 then `--method learned` too
 //     FILE        audio with FILE's stem + ".beats" beside it (one time a line)
 //     --aubio     also score `aubio beat FILE`
 //     --realtime  play FILE (or "synth": a synthesised step track) at real speed,
@@ -46,6 +49,7 @@
 #include "robodance/audio/live_input.hpp"
 #include "robodance/audio/synth.hpp"
 #include "robodance/beat/beats.hpp"
+#include "robodance/beat/learned.hpp"
 #include "robodance/dance/live.hpp"
 #include "robodance/robot/kinematic_backend.hpp"
 #include "robodance/robot/poses.hpp"
@@ -180,6 +184,7 @@ double process_cpu_s() {
 }
 
 dance::LiveSessionConfig g_session;  // --consistent / --step: the live tracker's settings
+beat::Method g_offline = beat::Method::paper;  // the offline column: the live tracker's own method
 
 // realtime: the dancer learns bands in the background (the live default);
 // faster than real time it learns them when a move needs them, as it would
@@ -242,6 +247,7 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if (a == "--aubio") with_aubio = true;
     else if (a == "--precompute") precompute = true;
+    else if (a == "--learned") g_session.network = beat::BeatNetwork::load_default_causal(), g_offline = beat::Method::learned;
     else if (a == "--realtime" && i + 1 < argc) realtime_file = argv[++i];
     else if (a == "--consistent" && i + 1 < argc) g_session.tracker.consistent_frames = std::atoi(argv[++i]);
     else if (a == "--step" && i + 1 < argc) g_session.tracker.step = std::atoi(argv[++i]);
@@ -273,7 +279,7 @@ int main(int argc, char** argv) {
         run_live(*src, true, r, wall0);
       }
       beat::AnalyseConfig off_cfg;
-      off_cfg.method = beat::Method::paper;
+      off_cfg.method = g_offline;
       const std::vector<double> off = beat::analyse_file(t.path, off_cfg).times_s;
       const std::vector<double> aub = with_aubio ? aubio_beats(t.path) : std::vector<double>{};
       std::vector<double> within;
@@ -317,12 +323,14 @@ int main(int argc, char** argv) {
       for (double x : v) s += x;
       return v.empty() ? std::nan("") : s / double(v.size());
     };
-    std::printf("\nsummary over %zu tracks\n", tracks.size());
-    std::printf("  F-measure (mean)   live %.3f (all reported %.3f)   offline paper %.3f   aubio %.3f   |live - offline| %.3f\n",
-                mean(f_live), mean(f_all), mean(f_off), mean(f_aub), std::abs(mean(f_live) - mean(f_off)));
+    const char* off_name = g_offline == beat::Method::learned ? "learned" : "paper";
+    std::printf("\nsummary over %zu tracks (live tracker: %s)\n", tracks.size(), off_name);
+    std::printf("  F-measure (mean)   live %.3f (all reported %.3f)   offline %s %.3f   aubio %.3f   |live - offline| %.3f\n",
+                mean(f_live), mean(f_all), off_name, mean(f_off), mean(f_aub), std::abs(mean(f_live) - mean(f_off)));
     std::printf("  relock after a tempo change, median over %zu changes [s]   live %.2f (any metric level %.2f)   offline "
-                "paper %.2f   aubio %.2f\n",
-                relock_live.size(), median(relock_live), median(relock_any), median(relock_off), median(relock_aub));
+                "%s %.2f   aubio %.2f\n",
+                relock_live.size(), median(relock_live), median(relock_any), off_name, median(relock_off),
+                median(relock_aub));
     std::printf("  beat lead (beat time - stream time reported) [s]   median %.3f   min %.3f\n", median(leads),
                 minimum(lead_mins));
     std::printf("  move lead (start - stream time scheduled) [s]      median %.3f   min %.3f   (%zu moves)\n",

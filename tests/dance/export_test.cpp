@@ -31,14 +31,7 @@ std::vector<std::string> lines(const std::string& path) {
   return out;
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::error_of;
 
 struct Danced {
   learn::LearningResult learning;

@@ -58,14 +58,7 @@ std::vector<std::string> files_in(const fs::path& dir) {
   return names;
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using test::error_of;
 
 #ifdef ROBODANCE_TEST_PIXELS
 struct Rgb8 {

@@ -9,23 +9,16 @@
 
 #include "robodance/error.hpp"
 #include "robot/small_model.hpp"
+#include "support/test_support.hpp"
 
 namespace robodance::robot {
 namespace {
 
+using test::error_of;
 using test::small_model;
 using test::small_q;
 
 constexpr double kHalfPi = 1.5707963267948966;
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 TEST(MakeMoveCommand, AcceptsAFreeMoveWithinTheLimits) {
   const Model m = small_model();

@@ -10,6 +10,8 @@
 #include <random>
 #include <sstream>
 
+#include "robodance/error.hpp"
+
 namespace robodance::test {
 namespace fs = std::filesystem;
 
@@ -21,6 +23,15 @@ TempDir::TempDir() {
 TempDir::~TempDir() {
   std::error_code ec;
   fs::remove_all(path_, ec);
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
 }
 
 std::optional<fs::path> shared_dir() {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -24,6 +25,10 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+/// The message of the robodance::Error that f throws, "" when it throws
+/// none (any other exception escapes, failing the test).
+std::string error_of(const std::function<void()>& f);
 
 /// ../shared beside the checkout, or nullopt when a user's clone has none.
 std::optional<std::filesystem::path> shared_dir();

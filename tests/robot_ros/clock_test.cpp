@@ -21,12 +21,8 @@ namespace rt = robodance::test::ros;
 
 constexpr double kMove_s = 4 * 60.0 / 160.0;  // 4 beats at 160 BPM
 
-class RosClock : public ::testing::Test {
+class RosClock : public rt::WithMaster {
  protected:
-  void SetUp() override {
-    ROBODANCE_REQUIRE_ROSCORE();
-    ASSERT_TRUE(rt::master().start()) << "roscore did not come up at " << rt::master().uri();
-  }
   const Model model_ = baxter();
   const PoseSet poses_ = baxter_poses();
 };

@@ -23,12 +23,8 @@ constexpr double kBeat_s = 60.0 / 160.0;  // 160 BPM
 constexpr double kMove_s = 4 * kBeat_s;   // a move lasts 4 beats (paper, section 5)
 constexpr double kFirstBeat_s = 0.5;
 
-class RosDance : public ::testing::Test {
+class RosDance : public rt::WithMaster {
  protected:
-  void SetUp() override {
-    ROBODANCE_REQUIRE_ROSCORE();
-    ASSERT_TRUE(rt::master().start()) << "roscore did not come up at " << rt::master().uri();
-  }
   const Model model_ = baxter();
   const PoseSet poses_ = baxter_poses();
 };

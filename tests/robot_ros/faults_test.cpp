@@ -28,13 +28,8 @@ constexpr double kFirstBeat_s = 0.4;
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-class RosFaults : public ::testing::Test {
+class RosFaults : public rt::WithMaster {
  protected:
-  void SetUp() override {
-    ROBODANCE_REQUIRE_ROSCORE();
-    ASSERT_TRUE(rt::master().start()) << "roscore did not come up at " << rt::master().uri();
-  }
-
   // A robot at home under `ns` and a backend that has brought it home.
   void start(const std::string& ns, RosBackendConfig cfg = {}) {
     robot_ = std::make_unique<RosSimRobot>(model_, rt::sim_config(ns), home_);

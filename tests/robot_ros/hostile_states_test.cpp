@@ -39,12 +39,8 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 
 using Corruption = std::function<void(sensor_msgs::JointState&)>;
 
-class RosHostileStates : public ::testing::Test {
+class RosHostileStates : public rt::WithMaster {
  protected:
-  void SetUp() override {
-    ROBODANCE_REQUIRE_ROSCORE();
-    ASSERT_TRUE(rt::master().start()) << "roscore did not come up at " << rt::master().uri();
-  }
   void TearDown() override {
     quit_ = true;
     if (mirror_.joinable()) mirror_.join();

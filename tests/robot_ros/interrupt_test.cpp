@@ -21,11 +21,11 @@ std::string read_text(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-class RosInterrupt : public ::testing::Test {
+class RosInterrupt : public rt::WithMaster {
  protected:
   void SetUp() override {
-    ROBODANCE_REQUIRE_ROSCORE();
-    ASSERT_TRUE(rt::master().start()) << "roscore did not come up at " << rt::master().uri();
+    WithMaster::SetUp();
+    if (stopped()) return;
     ASSERT_EQ(robodance::test::run_command(cli_ + " example -o '" + wav_ + "' --bpm 160 --duration 20").status, 0);
   }
 

@@ -64,13 +64,8 @@ learn::QLearningConfig learning_config() {
   return q;
 }
 
-class RosLearn : public ::testing::Test {
+class RosLearn : public rt::WithMaster {
  protected:
-  void SetUp() override {
-    ROBODANCE_REQUIRE_ROSCORE();
-    ASSERT_TRUE(rt::master().start()) << "roscore did not come up at " << rt::master().uri();
-  }
-
   // Each arm's worst joint error, on the kinematic backend, at the deadline
   // of the move s -> a from rest over `duration_s` (its profile as long).
   std::array<double, kArms> arm_errors(const KinematicConfig& kin_cfg, int s, int a, double duration_s) const {

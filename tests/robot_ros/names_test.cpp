@@ -85,12 +85,7 @@ std::string slurp(const std::string& path) {
   return s.str();
 }
 
-class RosNames : public ::testing::Test {
- protected:
-  void SetUp() override {
-    ROBODANCE_REQUIRE_ROSCORE();
-    ASSERT_TRUE(rt::master().start()) << "roscore did not come up at " << rt::master().uri();
-  }
+class RosNames : public rt::WithMaster {
 };
 
 // Two robots, each in its namespace with the default node name, and two

@@ -186,6 +186,18 @@ inline Master& master() {
   return m;
 }
 
+/// The fixture of a test that needs the master: skips (saying why) without
+/// roscore, fails when it does not come up. A fixture that adds to SetUp
+/// calls this one first and returns when it skipped or failed.
+class WithMaster : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ROBODANCE_REQUIRE_ROSCORE();
+    ASSERT_TRUE(master().start()) << "roscore did not come up at " << master().uri();
+  }
+  bool stopped() const { return IsSkipped() || HasFatalFailure(); }
+};
+
 /// A namespace of its own for each test, so that goals and states of one
 /// robot never reach another test's backend.
 inline robot::RosSimRobotConfig sim_config(const std::string& ns) {

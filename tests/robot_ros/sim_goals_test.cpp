@@ -26,12 +26,8 @@ using Client = actionlib::SimpleActionClient<control_msgs::FollowJointTrajectory
 using Goal = control_msgs::FollowJointTrajectoryGoal;
 using Result = control_msgs::FollowJointTrajectoryResult;
 
-class SimGoals : public ::testing::Test {
+class SimGoals : public rt::WithMaster {
  protected:
-  void SetUp() override {
-    ROBODANCE_REQUIRE_ROSCORE();
-    ASSERT_TRUE(rt::master().start()) << "roscore did not come up at " << rt::master().uri();
-  }
   void start(const std::string& ns) {
     robot_ = std::make_unique<RosSimRobot>(model_, rt::sim_config(ns), home_);
     client_ = std::make_unique<Client>(ros_bridge::action_name(ns + "/limb", Arm::left), true);

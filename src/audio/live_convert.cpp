@@ -16,7 +16,7 @@ SRC_STATE* state(void* p) { return static_cast<SRC_STATE*>(p); }
 }  // namespace
 
 MonoConverter::MonoConverter(std::string name, int in_rate, int channels, int out_rate, std::size_t max_frames)
-    : name_(std::move(name)), in_rate_(in_rate), channels_(channels), out_rate_(out_rate), max_frames_(max_frames) {
+    : name_(std::move(name)), in_rate_(in_rate), channels_(channels), max_frames_(max_frames) {
   if (in_rate < kMinSampleRate || in_rate > kMaxSampleRate)
     throw Error(name_, "sample rate " + std::to_string(in_rate) + " Hz is outside 8..192 kHz");
   if (out_rate < kMinSampleRate || out_rate > kMaxSampleRate)

@@ -66,7 +66,7 @@ template <bool kRoots>
     const double acc = hi_of(lo_of((v_des - qd0) * inv_dt, a), -a);
     double q1 = q0 + qd0 * dt + acc * half_dt2;
     double qd1 = qd0 + acc * dt;
-    const bool snap = (vff == 0.0) & (std::abs(r - q1) < kSnapRad) & (std::abs(qd1) < kSnapRadPerS);
+    const int snap = int(vff == 0.0) & int(std::abs(r - q1) < kSnapRad) & int(std::abs(qd1) < kSnapRadPerS);
     q1 = snap ? r : q1;
     qd1 = snap ? 0.0 : qd1;
     // Discrete braking can leave a hair of overshoot: the joint stops at its limit.

@@ -119,7 +119,7 @@ class MonoConverter {
   std::span<const float> resample(std::size_t frames, bool end);
 
   std::string name_;
-  int in_rate_, channels_, out_rate_;
+  int in_rate_, channels_;
   std::size_t max_frames_;
   std::vector<float> mono_, out_;
   void* src_ = nullptr;  ///< SRC_STATE*; null when the rates match

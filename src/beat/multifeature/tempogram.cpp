@@ -7,8 +7,10 @@
 #include <cmath>
 #include <complex>
 #include <mutex>
+#include <string>
 
 #include "detail.hpp"
+#include "robodance/error.hpp"
 
 namespace robodance::beat::detail {
 namespace {
@@ -41,6 +43,9 @@ class Autocorrelation {
 
   /// r[l] for l < n, normalised so r[0] = 1 (all zero for a flat window).
   void run(std::span<const float> x, std::vector<double>& r) {
+    if (x.size() > n_) [[unlikely]]  // the FFT is sized for n: more would wrap the lags
+      throw Error("tempogram", "autocorrelation of " + std::to_string(x.size()) + " frames, planned for " +
+                                   std::to_string(n_));
     double mean = 0.0;
     for (float v : x) mean += v;
     mean /= double(x.size());

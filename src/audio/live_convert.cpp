@@ -3,12 +3,12 @@
 #include <samplerate.h>
 
 #include <cmath>
-#include <cstdio>
 
 #include "robodance/audio/decoder.hpp"
 #include "robodance/audio/live_input.hpp"
 #include "robodance/error.hpp"
 #include "robodance/util/check.hpp"
+#include "robodance/util/fixed.hpp"
 
 namespace robodance::audio {
 namespace {
@@ -50,9 +50,8 @@ std::span<const float> MonoConverter::push(std::span<const float> interleaved) {
     float sum = 0.0f;
     for (std::size_t c = 0; c < ch; ++c) {
       if (!std::isfinite(frame[c])) {
-        char at[64];
-        std::snprintf(at, sizeof at, "%.3f s", double(frames_in_ + std::int64_t(f)) / in_rate_);
-        throw Error(name_, std::string("NaN or infinite samples at ") + at);
+        throw Error(name_, "NaN or infinite samples at " +
+                               util::fixed(double(frames_in_ + std::int64_t(f)) / in_rate_) + " s");
       }
       sum += frame[c];
     }

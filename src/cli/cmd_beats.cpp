@@ -105,7 +105,8 @@ void run_beats(const BeatOptions& o) {
     for (std::size_t i = 0; i < results.size(); ++i) {
       if (!results[i]) continue;
       int k = 0;
-      for (double t : results[i]->times_s) out << (many ? o.files[i] + "," : "") << ++k << "," << util::fixed(t) << "\n";
+      for (double t : results[i]->times_s)
+        out << (many ? o.files[i] + "," : "") << ++k << "," << util::fixed(t) << "\n";
     }
   } else {
     for (std::size_t i = 0; i < results.size(); ++i) {

@@ -1,11 +1,11 @@
 // robodance example: the bundled example music, synthesised by the project
 // at an exact tempo (its beat times are known, so the output can be checked).
-#include <sstream>
 
 #include "common.hpp"
 #include "robodance/audio/decoder.hpp"
 #include "robodance/audio/synth.hpp"
 #include "robodance/util/atomic_file.hpp"
+#include "robodance/util/fixed.hpp"
 
 namespace robodance::cli {
 
@@ -27,11 +27,9 @@ void register_example_command(CLI::App& app) {
     const audio::SynthTrack track = audio::synth_track(c);
     audio::write_wav(out, track.samples, c.sample_rate, 1);
     if (!beats_out.empty()) {
-      std::ostringstream s;
-      s.setf(std::ios::fixed);
-      s.precision(3);
-      for (double t : track.beats_s) s << t << "\n";
-      util::write_text_atomic(beats_out, s.str());
+      std::string s;
+      for (double t : track.beats_s) s += util::fixed(t) + "\n";
+      util::write_text_atomic(beats_out, s);
     }
   });
 }

@@ -203,13 +203,14 @@ struct RosBackend::Impl {
         skipped = skipped_states;
       }
       if (age > cfg.state_timeout_s && skipped > 0)
-        return topic + ": no state naming the arm joints for " + util::fixed(age, 2) + " s (" + std::to_string(skipped) +
-               " messages named none of them)";
+        return topic + ": no state naming the arm joints for " + util::fixed(age, 2) + " s (" +
+               std::to_string(skipped) + " messages named none of them)";
       if (age > cfg.state_timeout_s)
         return topic + " silent for " + util::fixed(age, 2) + " s (the robot stopped reporting)";
       const double master_age = steady_now() - master_ok_s.load();
       if (master_age > cfg.master_timeout_s)
-        return "lost the ROS master at " + ros_bridge::master_uri() + " (no answer for " + util::fixed(master_age, 2) + " s)";
+        return "lost the ROS master at " + ros_bridge::master_uri() + " (no answer for " + util::fixed(master_age, 2) +
+               " s)";
     }
     if (in_flight) {
       std::lock_guard<std::mutex> lock(client_mutex);
@@ -494,7 +495,8 @@ MoveResult RosBackend::execute(const MoveCommand& cmd) {
   if (cmd.target.size() != m.model.nq() || cmd.from.size() != m.model.nq())
     throw Error("ros backend", "command of " + std::to_string(cmd.target.size()) + " joints for a model of " +
                                    std::to_string(m.model.nq()) + " (use make_move_command)");
-  if (!(cmd.duration_s > 0.0)) throw Error("ros backend", "command with duration " + util::fixed(cmd.duration_s) + " s");
+  if (!(cmd.duration_s > 0.0))
+    throw Error("ros backend", "command with duration " + util::fixed(cmd.duration_s) + " s");
 
   const double deadline = cmd.start_s + cmd.duration_s;
   double start = cmd.start_s;

@@ -72,7 +72,8 @@ GoalVerdict check_goal(const Model& model, Arm arm, const control_msgs::FollowJo
       const JointLimits& l = model.limits(off + joint_of[c]);
       if (p.positions[c] < l.lower || p.positions[c] > l.upper)
         return refuse(Result::INVALID_GOAL, pk + ": " + traj.joint_names[c] + " at " + util::fixed(p.positions[c]) +
-                                                " rad is beyond its limits " + util::fixed(l.lower) + " .. " + util::fixed(l.upper));
+                                                " rad is beyond its limits " + util::fixed(l.lower) + " .. " +
+                                                util::fixed(l.upper));
     }
     const double t = p.time_from_start.toSec();
     if (k == 0 && t < 0.0) return refuse(Result::INVALID_GOAL, pk + " has a negative time_from_start");

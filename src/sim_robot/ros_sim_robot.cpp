@@ -199,7 +199,8 @@ struct RosSimRobot::Impl {
     for (int i = 0; i < n; ++i)
       if (goal_tol[std::size_t(i)] > 0.0 && std::abs(end[i] - last[i]) > goal_tol[std::size_t(i)])
         return abort(server, rec, Result::GOAL_TOLERANCE_VIOLATED,
-                     names[std::size_t(i)] + " ended " + util::fixed(std::abs(end[i] - last[i])) + " rad from its goal");
+                     names[std::size_t(i)] + " ended " + util::fixed(std::abs(end[i] - last[i])) +
+                         " rad from its goal");
     end_record(rec, "SUCCEEDED", Result::SUCCESSFUL, "");
     Result res;
     res.error_code = Result::SUCCESSFUL;

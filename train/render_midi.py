@@ -21,7 +21,13 @@ TRAIN_SF = ['sf2/FluidR3_GM.sf2', 'sf3/MuseScore_General_Lite.sf3',
             'sf2/TimGM6mb.sf2', 'sf3/FluidR3Mono_GM.sf3']
 VALID_SF = 'sf2/sf_GMbank.sf2'    # never used for train, so valid measures timbre transfer
 SHARES = {'groove': 0.30, 'pop909': 0.35, 'freedoom': 0.20, 'openttd': 0.15}
-VALID_HOURS = 1.5
+VALID_HOURS = 1.5                 # default; all the held-out songs make 4.5 h
+# The corpora's beats lie mostly at 55-130 BPM (4 % of the training audio is
+# above 160): a network trained on them has seen little fast music with its
+# beats marked at the fast level. --fast-hours renders training songs again with
+# their tempo moved into this range, to fill the beat DBN's range (55-215 BPM).
+FAST_BPM = (130.0, 215.0)
+FAST_SPEED = (0.6, 1.8)           # MIDI tempo factors beyond these sound unlike music
 # Doom MUS conversions (140 Hz MUS clock, no musical tempo map): see freedoom/SOURCE.txt.
 MUS_LUMPS = {'D_INTRO', 'D_INTROA', 'D_DEAD', 'D_DM2INT', 'D_DM2TTL', 'D_OPENIN',
              'D_SHAWN', 'D_SHAWN2', 'D_THEDA3', 'D_THE_DA'}
@@ -51,7 +57,8 @@ def list_sources(root):
         name = 'groove_' + r['midi_filename'][:-4].replace('/', '_')
         items.append(dict(source='groove', name=name, path=os.path.join(g, r['midi_filename']),
                           split='train' if r['split'] == 'train' else 'valid',
-                          est_s=float(r['duration']), meter=r['time_signature']))
+                          est_s=float(r['duration']), meter=r['time_signature'],
+                          bpm=float(r['bpm'])))
     p = os.path.join(root, 'pop909')
     nbpm = {r['song_id']: int(r['num_beats_per_measure'])
             for r in csv.DictReader(open(os.path.join(p, 'index.tsv')), delimiter='\t')}
@@ -59,7 +66,8 @@ def list_sources(root):
         bt = np.loadtxt(os.path.join(p, sid, 'beat_midi.txt'), ndmin=2)
         items.append(dict(source='pop909', name='pop909_' + sid,
                           path=os.path.join(p, sid, sid + '.mid'), nbpm=nbpm[sid],
-                          split='train' if int(sid) <= 850 else 'valid', est_s=bt[-1, 0]))
+                          split='train' if int(sid) <= 850 else 'valid', est_s=bt[-1, 0],
+                          bpm=60 / float(np.median(np.diff(bt[:, 0])))))
     for src, sub in (('freedoom', 'freedoom'), ('openttd', 'openttd-openmsx')):
         d = os.path.join(root, sub)
         rows = sorted(csv.DictReader(open(os.path.join(d, 'index.tsv')), delimiter='\t'),
@@ -68,7 +76,8 @@ def list_sources(root):
         for i, r in enumerate(rows):
             items.append(dict(source=src, name=src + '_' + r['file'][:-4].replace('/', '_'),
                               path=os.path.join(d, r['file']), est_s=float(r['seconds']),
-                              split='valid' if i % 6 == 5 else 'train'))
+                              split='valid' if i % 6 == 5 else 'train',
+                              bpm=float(r['bpm_start'])))
     return items
 
 
@@ -343,7 +352,7 @@ def plan(args):
             pool['openttd'] = pool['openttd'] + [dict(it, name=it['name'] + '_b')
                                                  for it in pool['openttd']]
         else:   # freedoom/openttd valid are small: take all, split the rest 30:35
-            rest = VALID_HOURS * 3600 - sum(min(MAX_S, it['est_s']) for s in
+            rest = args.valid_hours * 3600 - sum(min(MAX_S, it['est_s']) for s in
                                             ('freedoom', 'openttd') for it in pool[s])
             budget = {'freedoom': 1e9, 'openttd': 1e9,
                       'groove': rest * 30 / 65, 'pop909': rest * 35 / 65}
@@ -370,7 +379,33 @@ def plan(args):
         else:
             allsel = [it for lst in per_src.values() for it in lst]
             chosen[split] = [allsel[i] for i in rng.permutation(len(allsel))]
-    return chosen['train'] + chosen['valid']
+    return chosen['train'] + chosen['valid'] + fast_pass(items, args)
+
+
+def fast_pass(items, args):
+    """Training songs again at tempi drawn log-uniform in FAST_BPM, each given
+    to the next song (in a shuffled order) that reaches it within FAST_SPEED,
+    for args.fast_hours of audio. Its own random stream, so the main plan's
+    draws (and the files already rendered from it) stay as they are."""
+    if args.fast_hours <= 0:
+        return []
+    rng = np.random.default_rng(args.seed + 1000)
+    pool = [it for it in items if it['split'] == 'train' and it.get('bpm', 0) > 0]
+    pool = [pool[i] for i in rng.permutation(len(pool))]
+    total, sel, misses = 0.0, [], 0
+    while total < args.fast_hours * 3600 and pool and misses < 100:
+        bpm = float(np.exp(rng.uniform(*np.log(FAST_BPM))))
+        k = next((k for k, it in enumerate(pool)
+                  if FAST_SPEED[0] <= bpm / it['bpm'] <= FAST_SPEED[1]), None)
+        if k is None:
+            misses += 1
+            continue
+        it = pool.pop(k)
+        it = dict(it, name=it['name'] + '_fast')
+        it['params'] = dict(draw_params(it, args.seed), speed=bpm / it['bpm'])
+        total += min(MAX_S, it['est_s'] / it['params']['speed'])
+        sel.append(it)
+    return sel
 
 
 def write_manifest(out, jobs):
@@ -395,6 +430,10 @@ def main():
     ap.add_argument('--jobs', type=int, default=2)
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--hours-train', type=float, default=6.0)
+    ap.add_argument('--valid-hours', type=float, default=VALID_HOURS,
+                    help='held-out audio (model selection, development set)')
+    ap.add_argument('--fast-hours', type=float, default=0.0,
+                    help='extra training audio with the tempo moved to 130-215 BPM')
     ap.add_argument('--limit', type=int, default=0, help='render only N files per split')
     args = ap.parse_args()
     for d in ('train', 'valid', 'tmp'):

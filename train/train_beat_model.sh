@@ -7,9 +7,11 @@
 #   train/train_beat_model.sh [MIDI_DIR] [WORK_DIR] [-- train_beat_model.py options]
 #
 # Fixed seeds throughout. On the 2-core development machine: rendering
-# about 21 min (12.3 h of training and 2.4 h of held-out audio
+# about 23 min (12.3 h of training and 1.6 h of held-out audio
 # in WORK_DIR: 6 GB), features 30 s, then both networks train side by side, one
-# core each, for --minutes (default 38; the shipped run used 36).
+# core each: the offline one with 6 blocks (+-0.64 s; README "How far the
+# offline network looks") for 42 min, the causal one with 10 for --minutes
+# (default 38; the shipped causal run used 36).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 midi=${1:-../shared/corpus/midi}
@@ -38,7 +40,7 @@ mkdir -p "$work"
 for split in train valid; do
   find "$work/$split" -name '*.wav' -print0 | xargs -0 -n 64 build/release/robodance_features "$work/$split"
 done
-/usr/bin/python3 train/train_beat_model.py --data "$work" --out data/beat_tcn.rdnn "$@" > "$work/train_offline.log" 2>&1 &
+/usr/bin/python3 train/train_beat_model.py --data "$work" --out data/beat_tcn.rdnn --layers 6 --minutes 42 "$@" > "$work/train_offline.log" 2>&1 &
 offline=$!
 /usr/bin/python3 train/train_beat_model.py --data "$work" --out data/beat_tcn_causal.rdnn --causal "$@" \
   > "$work/train_causal.log" 2>&1 &

@@ -194,10 +194,11 @@ struct BeatDbnConfig {
   /// of each state's beat period, times this, is added to every frame's
   /// score, so the level the beat activation leaves open goes to the tempo
   /// the head heard. 0 ignores the head.
-  /// Off by default: a head trained on the shipped network's frozen body
-  /// helped the development sets at 0.05 (F 0.863 -> 0.888 held-out MIDI,
-  /// 0.858 -> 0.902 synth) but not the validation recordings (0.586 ->
-  /// 0.579, tempo Acc2 0.75 -> 0.25), so the shipped network has no head
+  /// Off by default: a head trained on the frozen body of the network
+  /// shipped before (10 blocks) helped the development sets at 0.05 (F
+  /// 0.863 -> 0.888 held-out MIDI, 0.858 -> 0.902 synth) but not the
+  /// validation recordings (0.586 -> 0.579, tempo Acc2 0.75 -> 0.25), so
+  /// the shipped network has no head
   /// (README, "Tempo head").
   double tempo_head_weight = 0.0;
   /// Only the span from the first to the last frame whose activation reaches

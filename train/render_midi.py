@@ -390,7 +390,7 @@ def fast_pass(items, args):
     if args.fast_hours <= 0:
         return []
     rng = np.random.default_rng(args.seed + 1000)
-    pool = [it for it in items if it['split'] == 'train' and it.get('bpm', 0) > 0]
+    pool = [it for it in items if it['split'] == 'train' and it['bpm'] > 0]
     pool = [pool[i] for i in rng.permutation(len(pool))]
     total, sel, misses = 0.0, [], 0
     while total < args.fast_hours * 3600 and pool and misses < 100:
@@ -433,7 +433,7 @@ def main():
     ap.add_argument('--valid-hours', type=float, default=VALID_HOURS,
                     help='held-out audio (model selection, development set)')
     ap.add_argument('--fast-hours', type=float, default=0.0,
-                    help='extra training audio with the tempo moved to 130-215 BPM')
+                    help='extra training audio with the tempo moved to %g-%g BPM' % FAST_BPM)
     ap.add_argument('--limit', type=int, default=0, help='render only N files per split')
     args = ap.parse_args()
     for d in ('train', 'valid', 'tmp'):

@@ -1,11 +1,12 @@
 // robodance_bench_learned_levels: how the learned tracker's metrical level
-// depends on the beat DBN's tempo-head weight. Runs the network once per
-// file, decodes its activations at every weight asked for, and prints per
-// weight the mean F-measure (mir_eval's: beats before 5 s dropped, +-70 ms)
-// and how many files came out at double, half or another level (median
-// beat interval against the annotation's, 8 % tolerance).
+// depends on the beat DBN's settings (tempo-head weight, observation lambda).
+// Runs the network (or ensemble: train/join_networks.py) once per file,
+// decodes its activations at every setting asked for, and prints
+// per setting the mean F-measure (mir_eval's: beats before 5 s dropped,
+// +-70 ms) and how many files came out at double, half or another level
+// (median beat interval against the annotation's, 8 % tolerance).
 //
-//   robodance_bench_learned_levels [--model FILE] [--weights 0,0.05,0.1] DIR...
+//   robodance_bench_learned_levels [--model FILE] [--weights 0,0.05] [--lambdas 16,24] DIR...
 //
 // DIR holds NAME.{wav,flac,ogg,mp3} with NAME.beats (the corpora of
 // ../shared/corpus and train/render_midi.py's renders). The weights are
@@ -71,31 +72,44 @@ double median_interval(const std::vector<double>& b) {
 int main(int argc, char** argv) {
   std::string model;
   std::vector<double> weights = {0.0, 0.02, 0.05, 0.1, 0.2};
+  std::vector<double> lambdas = {beat::BeatDbnConfig{}.observation_lambda};
   std::vector<fs::path> dirs;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    auto list = [&](std::vector<double>& v) {
+      v.clear();
+      std::stringstream s(argv[++i]);
+      for (std::string w; std::getline(s, w, ',');) v.push_back(std::stod(w));
+    };
     if (a == "--model" && i + 1 < argc) {
       model = argv[++i];
     } else if (a == "--weights" && i + 1 < argc) {
-      weights.clear();
-      std::stringstream s(argv[++i]);
-      for (std::string w; std::getline(s, w, ',');) weights.push_back(std::stod(w));
+      list(weights);
+    } else if (a == "--lambdas" && i + 1 < argc) {
+      list(lambdas);
     } else {
       dirs.push_back(a);
     }
   }
   if (dirs.empty()) {
-    std::cerr << "usage: robodance_bench_learned_levels [--model FILE] [--weights W,W,...] DIR...\n";
+    std::cerr << "usage: robodance_bench_learned_levels [--model FILE] [--weights W,W,...] [--lambdas L,L,...] "
+                 "DIR...\n";
     return 2;
   }
   try {
     const auto net = model.empty() ? beat::BeatNetwork::load_default() : beat::BeatNetwork::load(model);
     if (!net->has_tempo_head()) std::cerr << "note: this network has no tempo head; every weight decodes alike\n";
+    struct Setting {
+      double weight, lambda;
+    };
+    std::vector<Setting> settings;
+    for (double l : lambdas)
+      for (double w : weights) settings.push_back({w, l});
     struct Row {
       double f = 0;
       int dbl = 0, half = 0, other = 0;
     };
-    std::vector<Row> rows(weights.size());
+    std::vector<Row> rows(settings.size());
     int files = 0;
     for (const auto& dir : dirs) {
       std::vector<fs::path> audio;
@@ -113,9 +127,10 @@ int main(int argc, char** argv) {
         const double dur = double(samples.size()) / net->features().sample_rate, ref_iv = median_interval(ref);
         ++files;
         std::printf("%-40s", path.filename().string().c_str());
-        for (std::size_t w = 0; w < weights.size(); ++w) {
+        for (std::size_t w = 0; w < settings.size(); ++w) {
           beat::LearnedConfig cfg;
-          cfg.dbn.tempo_head_weight = weights[w];
+          cfg.dbn.tempo_head_weight = settings[w].weight;
+          cfg.dbn.observation_lambda = int(settings[w].lambda);
           const beat::Beats b = beat::beats_from_activations(act, dur, cfg);
           const double f = f_measure(ref, b.times_s), ratio = median_interval(b.times_s) / ref_iv;
           rows[w].f += f;
@@ -129,10 +144,11 @@ int main(int argc, char** argv) {
         std::fflush(stdout);
       }
     }
-    std::printf("\n| tempo_head_weight | files | mean F | double | half | other level |\n|---|---|---|---|---|---|\n");
-    for (std::size_t w = 0; w < weights.size(); ++w)
-      std::printf("| %g | %d | %.3f | %d | %d | %d |\n", weights[w], files, files ? rows[w].f / files : 0.0,
-                  rows[w].dbl, rows[w].half, rows[w].other);
+    std::printf("\n| networks | observation_lambda | tempo_head_weight | files | mean F | double | half | other level |\n"
+                "|---|---|---|---|---|---|---|---|\n");
+    for (std::size_t w = 0; w < settings.size(); ++w)
+      std::printf("| %zu | %g | %g | %d | %.3f | %d | %d | %d |\n", net->members(), settings[w].lambda, settings[w].weight,
+                  files, files ? rows[w].f / files : 0.0, rows[w].dbl, rows[w].half, rows[w].other);
   } catch (const std::exception& e) {
     std::cerr << "robodance_bench_learned_levels: " << e.what() << "\n";
     return 1;

@@ -207,6 +207,22 @@ struct TinyNet {
   }
 };
 
+// Version-1 files joined into the documented ensemble container (version 2).
+std::string ensemble_bytes(const std::vector<std::string>& members, std::uint32_t count = 0) {
+  std::string b = "RDBEATNN";
+  auto put32 = [&](std::uint32_t v) { b.append(reinterpret_cast<const char*>(&v), 4); };
+  put32(2);
+  put32(count ? count : std::uint32_t(members.size()));
+  for (const auto& m : members) {
+    const std::uint64_t n = m.size();
+    b.append(reinterpret_cast<const char*>(&n), 8);
+  }
+  for (const auto& m : members) b += m;
+  const std::uint64_t h = TinyNet::fnv(b);
+  b.append(reinterpret_cast<const char*>(&h), 8);
+  return b;
+}
+
 void write(const std::string& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
 }
@@ -329,6 +345,98 @@ TEST(BeatNetwork, StreamingRefusesANetworkThatLooksAhead) {
   test::TempDir dir;
   write(dir.file("net.rdnn"), tiny.bytes());
   EXPECT_THROW(BeatNetworkStream(BeatNetwork::load(dir.file("net.rdnn"))), Error);
+}
+
+TEST(BeatNetwork, AnEnsembleGivesTheMeanOfItsMembersActivationsOfflineAndStreaming) {
+  for (bool causal : {false, true}) {
+    // Offline, one member is causal: a causal network may join offline ones.
+    const TinyNet a(causal, 11u), b(true, 12u);
+    TinyNet c(causal, 13u);
+    c.dilations = {1, 3};  // members may differ in depth
+    c.shapes.erase(c.shapes.begin() + 4 + 2 * 4, c.shapes.begin() + 4 + 3 * 4);
+    c.tensors.erase(c.tensors.begin() + 4 + 2 * 4, c.tensors.begin() + 4 + 3 * 4);
+    test::TempDir dir;
+    write(dir.file("ens.rdnn"), ensemble_bytes({a.bytes(), b.bytes(), c.bytes()}));
+    const auto net = BeatNetwork::load(dir.file("ens.rdnn"));
+    EXPECT_EQ(net->members(), 3u);
+    EXPECT_EQ(net->causal(), causal);
+    EXPECT_EQ(net->receptive_field(), 2 + 2 * 7);  // the widest member's: b's look-back
+    EXPECT_NE(net->description().find("mean of 3 networks"), std::string::npos) << net->description();
+    const FeatureMatrix f = log_spectrogram(test::drum_pattern(110.0, 3.0), net->features());
+    const Activations got = net->run(f);
+    const auto ra = a.reference(f), rb = b.reference(f), rc = c.reference(f);
+    ASSERT_EQ(got.frames(), f.frames());
+    double worst = 0.0;
+    for (std::size_t t = 0; t < f.frames(); ++t)
+      for (int o = 0; o < 2; ++o) {
+        const double want = (ra[t][std::size_t(o)] + rb[t][std::size_t(o)] + rc[t][std::size_t(o)]) / 3.0;
+        worst = std::max(worst, std::abs((o ? got.downbeat[t] : got.beat[t]) - want));
+      }
+    EXPECT_LT(worst, 1e-4) << (causal ? "causal" : "non-causal");
+    if (!causal) {
+      EXPECT_THROW(BeatNetworkStream{net}, Error);  // a and c look ahead
+      continue;
+    }
+    BeatNetworkStream s(net);
+    for (std::size_t t = 0; t < f.frames(); ++t) {
+      const auto o = s.push(f.frame(t));
+      ASSERT_NEAR(o.beat, got.beat[t], 1e-5) << t;
+      ASSERT_NEAR(o.downbeat, got.downbeat[t], 1e-5) << t;
+    }
+  }
+}
+
+TEST(BeatNetwork, AOneMemberEnsembleIsItsMemberBitForBit) {
+  const TinyNet a(false, 21u);
+  test::TempDir dir;
+  write(dir.file("one.rdnn"), a.bytes());
+  write(dir.file("ens.rdnn"), ensemble_bytes({a.bytes()}));
+  const FeatureMatrix f = log_spectrogram(test::drum_pattern(95.0, 2.0));
+  const Activations x = BeatNetwork::load(dir.file("one.rdnn"))->run(f);
+  const Activations y = BeatNetwork::load(dir.file("ens.rdnn"))->run(f);
+  EXPECT_EQ(x.beat, y.beat);
+  EXPECT_EQ(x.downbeat, y.downbeat);
+}
+
+TEST(BeatNetwork, ACorruptEnsembleIsAOneLineErrorNamingTheFileAndTheMember) {
+  const TinyNet a(false, 31u), b(false, 32u), with_tempo(false, 34u, 3);
+  const std::string good = ensemble_bytes({a.bytes(), b.bytes()});
+  std::string flipped = b.bytes();
+  flipped[40] ^= 0x01;  // inside member 2's header; the container's checksum is made over it
+  std::string other_gain = b.header();
+  other_gain.replace(other_gain.find(R"("log_gain":1000.0)"), 17, R"("log_gain":100.0)");
+  struct Case {
+    std::string name, bytes, expect;
+  };
+  const std::vector<Case> cases = {
+      {"none", ensemble_bytes({}), "ensemble of 0 members"},
+      {"too many", ensemble_bytes({a.bytes()}, 17), "ensemble of 17 members"},
+      {"past end", ensemble_bytes({a.bytes()}, 2), "runs past the end"},
+      {"member checksum", ensemble_bytes({a.bytes(), flipped}), "ensemble member 2: checksum mismatch"},
+      {"member not a network", ensemble_bytes({a.bytes(), "RDBEATNN0123456789abcdefgh"}),
+       "ensemble member 2: not a version-1 beat network"},
+      {"nested", ensemble_bytes({a.bytes(), good}), "ensemble member 2: not a version-1 beat network"},
+      {"features", ensemble_bytes({a.bytes(), b.bytes(other_gain)}), "ensemble member 2: its feature settings differ"},
+      {"tempo head", ensemble_bytes({a.bytes(), with_tempo.bytes()}), "cannot have a tempo head"},
+      {"member header", ensemble_bytes({a.bytes(), b.bytes("{not json")}), "ensemble member 2: beat network header is not JSON"},
+  };
+  test::TempDir dir;
+  for (const Case& c : cases) {
+    const std::string path = dir.file(c.name + ".rdnn");
+    write(path, c.bytes);
+    const std::string e = load_error(path);
+    EXPECT_NE(e.find(path + ": "), std::string::npos) << c.name << ": " << e;
+    EXPECT_NE(e.find(c.expect), std::string::npos) << c.name << ": " << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << c.name;
+  }
+  std::string trailing = good.substr(0, good.size() - 8) + "xyz";
+  const std::uint64_t h = TinyNet::fnv(trailing);
+  trailing.append(reinterpret_cast<const char*>(&h), 8);
+  write(dir.file("trailing.rdnn"), trailing);
+  EXPECT_NE(load_error(dir.file("trailing.rdnn")).find("3 bytes after its members"), std::string::npos)
+      << load_error(dir.file("trailing.rdnn"));
+  write(dir.file("good.rdnn"), good);
+  EXPECT_EQ(load_error(dir.file("good.rdnn")), "");
 }
 
 TEST(BeatNetwork, ACorruptFileIsAOneLineErrorNamingTheFile) {

@@ -113,10 +113,15 @@ struct Activations {
   std::size_t frames() const { return beat.size(); }
 };
 
-/// A trained network (immutable). The file format is documented in
+/// A trained network (immutable), or an ensemble of them: several networks
+/// trained alike whose activations are averaged (their metrical-level slips
+/// are partly independent, so the mean's peaks side with the level most of
+/// them heard). The file format is documented in
 /// src/beat/learned/network_file.cpp; load() checks the magic, the format
-/// version, the header, every tensor's shape, the exact size and a checksum,
-/// and throws Error("PATH: problem") on the first fault.
+/// version, the header, every tensor's shape, the exact size and a checksum
+/// (of the file and of each member), that an ensemble's members share their
+/// features (a causal network may join offline ones: the ensemble then
+/// looks ahead), and throws Error("PATH: problem") on the first fault.
 class BeatNetwork {
  public:
   static std::shared_ptr<const BeatNetwork> load(const std::string& path);
@@ -132,27 +137,33 @@ class BeatNetwork {
   ~BeatNetwork();
   const SpectrogramConfig& features() const;
   int bands() const;
-  bool causal() const;            ///< output at frame t sees frames <= t only
-  bool has_tempo_head() const;
-  int receptive_field() const;    ///< frames each side (non-causal) or back (causal)
-  std::size_t parameters() const;
-  const std::string& description() const;  ///< what trained it (from the file)
+  bool causal() const;            ///< output at frame t sees frames <= t only (every member's)
+  bool has_tempo_head() const;    ///< (never in an ensemble)
+  /// Frames each side (non-causal) or back (causal); an ensemble's widest
+  /// member's (a causal member of an offline ensemble counts its look-back).
+  int receptive_field() const;
+  std::size_t parameters() const; ///< of all members
+  std::size_t members() const;    ///< networks averaged (1: a single network)
+  const std::string& description() const;  ///< what trained it (from the file; an ensemble's lists its members')
 
-  /// Offline inference over a whole feature matrix (frames x bands()).
+  /// Offline inference over a whole feature matrix (frames x bands()):
+  /// the members' mean activations.
   Activations run(const FeatureMatrix& features) const;
 
   struct Weights;  ///< defined in the library
-  const Weights& weights() const;
+  const Weights& weights(std::size_t member = 0) const;
 
  private:
   BeatNetwork();
-  std::unique_ptr<Weights> w_;
+  std::vector<std::unique_ptr<Weights>> w_;
+  std::string description_;
   friend struct NetworkLoader;
 };
 
 /// Causal streaming inference: create once per stream, push one feature
-/// frame, read the two activations. Needs a causal network. Allocates
-/// nothing per push (ring buffers sized from the receptive field).
+/// frame, read the two activations (an ensemble's mean). Needs a causal
+/// network. Allocates nothing per push (ring buffers sized from the
+/// receptive field).
 class BeatNetworkStream {
  public:
   explicit BeatNetworkStream(std::shared_ptr<const BeatNetwork> net);

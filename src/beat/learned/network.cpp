@@ -16,6 +16,13 @@ namespace {
 
 constexpr std::size_t kChunk = 16384;  // frames per offline block (~2.6 min)
 
+int member_receptive_field(const BeatNetwork::Weights& w) {
+  const int div = w.causal ? 1 : 2;
+  int rf = (w.input_kernel - 1) / div;
+  for (int d : w.dilations) rf += d * (w.kernel - 1) / div;
+  return rf;
+}
+
 void elu(Eigen::Ref<Eigen::MatrixXf> m) { m = m.array().max(0.0f) + (m.array().min(0.0f).exp() - 1.0f); }
 
 // out = bias + sum_k W_k * in shifted by the tap's offset, zeros outside [0, T).
@@ -65,44 +72,49 @@ TempoActivation tempo_rows(const BeatNetwork::Weights& w, const Eigen::MatrixXf&
 
 }  // namespace
 
-BeatNetwork::BeatNetwork() : w_(std::make_unique<Weights>()) {}
+BeatNetwork::BeatNetwork() = default;
 BeatNetwork::~BeatNetwork() = default;
-const SpectrogramConfig& BeatNetwork::features() const { return w_->features; }
-int BeatNetwork::bands() const { return w_->bands; }
-bool BeatNetwork::causal() const { return w_->causal; }
-bool BeatNetwork::has_tempo_head() const { return w_->tempo_hidden > 0; }
-const std::string& BeatNetwork::description() const { return w_->description; }
-const BeatNetwork::Weights& BeatNetwork::weights() const { return *w_; }
+const SpectrogramConfig& BeatNetwork::features() const { return w_.front()->features; }
+int BeatNetwork::bands() const { return w_.front()->bands; }
+bool BeatNetwork::causal() const {
+  return std::all_of(w_.begin(), w_.end(), [](const auto& m) { return m->causal; });
+}
+bool BeatNetwork::has_tempo_head() const { return w_.front()->tempo_hidden > 0; }
+std::size_t BeatNetwork::members() const { return w_.size(); }
+const std::string& BeatNetwork::description() const { return description_; }
+const BeatNetwork::Weights& BeatNetwork::weights(std::size_t member) const {
+  if (member >= w_.size())
+    throw Error("beat network", "member " + std::to_string(member) + " of " + std::to_string(w_.size()));
+  return *w_[member];
+}
 
 int BeatNetwork::receptive_field() const {
-  const Weights& w = *w_;
-  const int div = w.causal ? 1 : 2;
-  int rf = (w.input_kernel - 1) / div;
-  for (int d : w.dilations) rf += d * (w.kernel - 1) / div;
-  return rf;
+  int widest = 0;
+  for (const auto& m : w_) widest = std::max(widest, member_receptive_field(*m));
+  return widest;
 }
 
 std::size_t BeatNetwork::parameters() const {
-  const Weights& w = *w_;
-  std::size_t n = std::size_t(w.channels) * (std::size_t(w.bands) * std::size_t(w.input_kernel) + 1);
-  n += w.blocks.size() * std::size_t(w.channels) * (std::size_t(w.channels) * std::size_t(w.kernel + 1) + 2);
-  n += 2 * std::size_t(w.channels) + 2;
-  const std::size_t H = std::size_t(w.tempo_hidden), K = std::size_t(w.tempo_classes());
-  return n + H * (std::size_t(w.channels) + 1) + K * (H + 1);
+  std::size_t n = 0;
+  for (const auto& m : w_) {
+    const Weights& w = *m;
+    n += std::size_t(w.channels) * (std::size_t(w.bands) * std::size_t(w.input_kernel) + 1);
+    n += w.blocks.size() * std::size_t(w.channels) * (std::size_t(w.channels) * std::size_t(w.kernel + 1) + 2);
+    n += 2 * std::size_t(w.channels) + 2;
+    const std::size_t H = std::size_t(w.tempo_hidden), K = std::size_t(w.tempo_classes());
+    n += H * (std::size_t(w.channels) + 1) + K * (H + 1);
+  }
+  return n;
 }
 
-Activations BeatNetwork::run(const FeatureMatrix& f) const {
-  const Weights& w = *w_;
-  if (f.bands != w.bands)
-    throw Error("beat network", "features have " + std::to_string(f.bands) + " bands, the network needs " +
-                                    std::to_string(w.bands));
-  Activations a;
-  a.frame_rate_hz = w.features.frame_rate_hz();
-  a.frame_offset_s = w.features.frame_offset_s();
+namespace {
+
+// One member's activations added into beat_p / down_p (the caller divides
+// the sums by the member count), its tempo head's answer into a.tempo.
+void run_member(const BeatNetwork::Weights& w, const FeatureMatrix& f, std::vector<float>& beat_p,
+                std::vector<float>& down_p, Activations& a) {
   const std::size_t T = f.frames();
-  a.beat.resize(T);
-  a.downbeat.resize(T);
-  const std::size_t rf = std::size_t(receptive_field());
+  const std::size_t rf = std::size_t(member_receptive_field(w));
   const std::size_t before = rf, after = w.causal ? 0 : rf;
   Eigen::MatrixXf x, h, y, z;
   // The tempo head's per-frame features, kept whole: averaging them over a
@@ -127,8 +139,8 @@ Activations BeatNetwork::run(const FeatureMatrix& f) const {
     y.colwise() += w.head_b;
     for (std::size_t t = start; t < end; ++t) {
       const Eigen::Index c = Eigen::Index(t - lo);
-      a.beat[t] = 1.0f / (1.0f + std::exp(-y(0, c)));
-      a.downbeat[t] = 1.0f / (1.0f + std::exp(-y(1, c)));
+      beat_p[t] += 1.0f / (1.0f + std::exp(-y(0, c)));
+      down_p[t] += 1.0f / (1.0f + std::exp(-y(1, c)));
     }
     if (w.tempo_hidden) {
       auto block = u.middleCols(Eigen::Index(start), Eigen::Index(end - start));
@@ -138,6 +150,28 @@ Activations BeatNetwork::run(const FeatureMatrix& f) const {
     }
   }
   if (w.tempo_hidden && T > 0) a.tempo = tempo_rows(w, u);
+}
+
+}  // namespace
+
+Activations BeatNetwork::run(const FeatureMatrix& f) const {
+  const Weights& first = *w_.front();
+  if (f.bands != first.bands)
+    throw Error("beat network", "features have " + std::to_string(f.bands) + " bands, the network needs " +
+                                    std::to_string(first.bands));
+  Activations a;
+  a.frame_rate_hz = first.features.frame_rate_hz();
+  a.frame_offset_s = first.features.frame_offset_s();
+  a.beat.assign(f.frames(), 0.0f);
+  a.downbeat.assign(f.frames(), 0.0f);
+  for (const auto& m : w_) run_member(*m, f, a.beat, a.downbeat, a);
+  // The mean of probabilities, not of logits: one member sure of a peak
+  // the others miss lifts it a little, it does not decide it.
+  if (w_.size() > 1) {
+    const float inv = 1.0f / float(w_.size());
+    for (float& v : a.beat) v *= inv;
+    for (float& v : a.downbeat) v *= inv;
+  }
   return a;
 }
 
@@ -173,8 +207,6 @@ std::shared_ptr<const BeatNetwork> BeatNetwork::load_default_causal() {
 // --- causal streaming -------------------------------------------------------
 
 struct BeatNetworkStream::Impl {
-  std::shared_ptr<const BeatNetwork> net;
-  const BeatNetwork::Weights& w;
   // History of each layer's input: column (pos % len) holds the newest.
   struct Ring {
     Eigen::MatrixXf m;
@@ -186,36 +218,58 @@ struct BeatNetworkStream::Impl {
     // The input `back` frames ago (0 = newest); zeros before the stream began.
     auto at(Eigen::Index back) const { return m.col(((pos - back) % m.cols() + m.cols()) % m.cols()); }
   };
-  Ring input;
-  std::vector<Ring> layer;
-  Eigen::VectorXf x, h, y;
+  // One member network's state.
+  struct Member {
+    const BeatNetwork::Weights& w;
+    Ring input;
+    std::vector<Ring> layer;
+    Eigen::VectorXf x, h, y;
 
-  explicit Impl(std::shared_ptr<const BeatNetwork> n) : net(std::move(n)), w(net->weights()) {
-    if (!w.causal) throw Error("beat network", "streaming needs a causal network, this one looks ahead");
-    input.m = Eigen::MatrixXf::Zero(w.bands, w.input_kernel);
-    for (const auto& b : w.blocks) layer.push_back({Eigen::MatrixXf::Zero(w.channels, (w.kernel - 1) * b.dilation + 1)});
+    explicit Member(const BeatNetwork::Weights& weights) : w(weights) {
+      input.m = Eigen::MatrixXf::Zero(w.bands, w.input_kernel);
+      for (const auto& b : w.blocks) layer.push_back({Eigen::MatrixXf::Zero(w.channels, (w.kernel - 1) * b.dilation + 1)});
+      x.resize(w.bands), h.resize(w.channels), y.resize(w.channels);
+    }
+
+    static void elu_vec(Eigen::VectorXf& v) { v = v.array().max(0.0f) + (v.array().min(0.0f).exp() - 1.0f); }
+
+    Output push(std::span<const float> frame) {
+      x = (Eigen::Map<const Eigen::VectorXf>(frame.data(), w.bands) - w.in_mean).cwiseProduct(w.in_inv_std);
+      input.push(x);
+      h = w.conv0_b;
+      for (int k = 0; k < w.input_kernel; ++k) h.noalias() += w.conv0[std::size_t(k)] * input.at(-w.tap_offset(k, w.input_kernel, 1));
+      elu_vec(h);
+      for (std::size_t l = 0; l < w.blocks.size(); ++l) {
+        const auto& b = w.blocks[l];
+        layer[l].push(h);
+        y = b.dil_b;
+        for (int k = 0; k < w.kernel; ++k) y.noalias() += b.dil[std::size_t(k)] * layer[l].at(-w.tap_offset(k, w.kernel, b.dilation));
+        elu_vec(y);
+        h.noalias() += b.mix * y;
+        h += b.mix_b;
+      }
+      const float beat = w.head.row(0).dot(h) + w.head_b(0), down = w.head.row(1).dot(h) + w.head_b(1);
+      return {1.0f / (1.0f + std::exp(-beat)), 1.0f / (1.0f + std::exp(-down))};
+    }
+  };
+  std::shared_ptr<const BeatNetwork> net;
+  std::vector<Member> members;
+
+  explicit Impl(std::shared_ptr<const BeatNetwork> n) : net(std::move(n)) {
+    if (!net->causal()) throw Error("beat network", "streaming needs a causal network, this one looks ahead");
+    members.reserve(net->members());
+    for (std::size_t m = 0; m < net->members(); ++m) members.emplace_back(net->weights(m));
   }
 
-  static void elu_vec(Eigen::VectorXf& v) { v = v.array().max(0.0f) + (v.array().min(0.0f).exp() - 1.0f); }
-
   Output push(std::span<const float> frame) {
-    util::check_size("beat network", "push needs", std::size_t(w.bands), frame.size(), "bands");
-    x = (Eigen::Map<const Eigen::VectorXf>(frame.data(), w.bands) - w.in_mean).cwiseProduct(w.in_inv_std);
-    input.push(x);
-    h = w.conv0_b;
-    for (int k = 0; k < w.input_kernel; ++k) h.noalias() += w.conv0[std::size_t(k)] * input.at(-w.tap_offset(k, w.input_kernel, 1));
-    elu_vec(h);
-    for (std::size_t l = 0; l < w.blocks.size(); ++l) {
-      const auto& b = w.blocks[l];
-      layer[l].push(h);
-      y = b.dil_b;
-      for (int k = 0; k < w.kernel; ++k) y.noalias() += b.dil[std::size_t(k)] * layer[l].at(-w.tap_offset(k, w.kernel, b.dilation));
-      elu_vec(y);
-      h.noalias() += b.mix * y;
-      h += b.mix_b;
+    util::check_size("beat network", "push needs", std::size_t(net->bands()), frame.size(), "bands");
+    Output sum{0.0f, 0.0f};
+    for (auto& m : members) {
+      const Output o = m.push(frame);
+      sum.beat += o.beat, sum.downbeat += o.downbeat;
     }
-    const float beat = w.head.row(0).dot(h) + w.head_b(0), down = w.head.row(1).dot(h) + w.head_b(1);
-    return {1.0f / (1.0f + std::exp(-beat)), 1.0f / (1.0f + std::exp(-down))};
+    if (members.size() > 1) sum.beat /= float(members.size()), sum.downbeat /= float(members.size());
+    return sum;
   }
 };
 

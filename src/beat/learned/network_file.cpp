@@ -14,7 +14,17 @@
 //   float32   every tensor in the header's order, row-major (PyTorch's)
 //   uint64    FNV-1a 64 of every byte before it
 //
-// train/export_weights.py writes it. Every check names the file and the fault.
+// An ensemble (format version 2) wraps whole version-1 files:
+//
+//   8 bytes   magic "RDBEATNN"
+//   uint32    format version (2)
+//   uint32    m, the member count (1..16)
+//   uint64    m lengths, one per member
+//   ...       the m members, each a complete version-1 file (checksum included)
+//   uint64    FNV-1a 64 of every byte before it
+//
+// train/train_beat_model.py writes version 1, train/join_networks.py joins
+// such files into version 2. Every check names the file and the fault.
 #include <algorithm>
 #include <climits>
 #include <cmath>
@@ -31,7 +41,8 @@ namespace robodance::beat {
 namespace {
 
 constexpr char kMagic[8] = {'R', 'D', 'B', 'E', 'A', 'T', 'N', 'N'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 1, kEnsembleVersion = 2;
+constexpr std::uint32_t kMaxMembers = 16;
 
 std::uint64_t fnv1a(const unsigned char* p, std::size_t n) {
   std::uint64_t h = 1469598103934665603ull;
@@ -57,8 +68,14 @@ struct Reader {
   const std::string& name;
   const unsigned char* data;
   std::size_t size;
-  [[noreturn]] void fail(const std::string& problem) const { throw Error(name, problem); }
+  std::string where = "";  // "ensemble member 2: " inside an ensemble
+  [[noreturn]] void fail(const std::string& problem) const { throw Error(name, where + problem); }
 };
+
+bool same_features(const SpectrogramConfig& a, const SpectrogramConfig& b) {
+  return a.sample_rate == b.sample_rate && a.frame == b.frame && a.hop == b.hop && a.min_freq_hz == b.min_freq_hz &&
+         a.max_freq_hz == b.max_freq_hz && a.bands_per_octave == b.bands_per_octave && a.log_gain == b.log_gain;
+}
 
 }  // namespace
 
@@ -69,11 +86,55 @@ struct NetworkLoader {
     if (size < 8 || std::memcmp(data, kMagic, 8) != 0) r.fail("not a robodance beat network (bad magic)");
     if (size < 16 + 8) r.fail("beat network file truncated (" + std::to_string(size) + " bytes)");
     const auto version = read_le<std::uint32_t>(data + 8);
-    if (version != kVersion)
-      r.fail("beat network format version " + std::to_string(version) + ", this robodance reads version " +
-             std::to_string(kVersion));
+    if (version != kVersion && version != kEnsembleVersion)
+      r.fail("beat network format version " + std::to_string(version) + ", this robodance reads versions " +
+             std::to_string(kVersion) + " and " + std::to_string(kEnsembleVersion));
     const auto stored = read_le<std::uint64_t>(data + size - 8);
     if (fnv1a(data, size - 8) != stored) r.fail("beat network checksum mismatch (corrupt or truncated file)");
+    auto net = std::shared_ptr<BeatNetwork>(new BeatNetwork());
+    if (version == kVersion) {
+      net->w_.push_back(member(r));
+      net->description_ = net->w_.front()->description;
+      return net;
+    }
+    const auto m = read_le<std::uint32_t>(data + 12);
+    if (m < 1 || m > kMaxMembers)
+      r.fail("beat network ensemble of " + std::to_string(m) + " members, must be 1.." + std::to_string(kMaxMembers));
+    // Every length is checked against what is left, so no sum can overflow.
+    std::size_t at = 16 + 8 * std::size_t(m);
+    if (at + 8 > size) r.fail("beat network ensemble truncated before its members");
+    std::string description = "mean of " + std::to_string(m) + " networks:";
+    for (std::uint32_t k = 0; k < m; ++k) {
+      const auto len = read_le<std::uint64_t>(data + 16 + 8 * k);
+      if (len > size - 8 - at) r.fail("beat network ensemble member " + std::to_string(k + 1) + " runs past the end");
+      Reader mr{name, data + at, std::size_t(len), "ensemble member " + std::to_string(k + 1) + ": "};
+      if (len < 24 || std::memcmp(data + at, kMagic, 8) != 0 || read_le<std::uint32_t>(data + at + 8) != kVersion)
+        mr.fail("not a version-1 beat network");
+      if (fnv1a(data + at, std::size_t(len) - 8) != read_le<std::uint64_t>(data + at + len - 8))
+        mr.fail("checksum mismatch");
+      auto w = member(mr);
+      const BeatNetwork::Weights& first = w_of(*net, w);
+      if (!same_features(w->features, first.features))
+        mr.fail("its feature settings differ from member 1's (an ensemble's members share one spectrogram)");
+      if (w->tempo_hidden || first.tempo_hidden) mr.fail("an ensemble's members cannot have a tempo head");
+      description += " [" + std::to_string(k + 1) + "] " + w->description;
+      net->w_.push_back(std::move(w));
+      at += std::size_t(len);
+    }
+    if (at != size - 8) r.fail("beat network ensemble has " + std::to_string(size - 8 - at) + " bytes after its members");
+    net->description_ = description;
+    return net;
+  }
+
+ private:
+  static const BeatNetwork::Weights& w_of(const BeatNetwork& net, const std::unique_ptr<BeatNetwork::Weights>& w) {
+    return net.w_.empty() ? *w : *net.w_.front();
+  }
+
+  // One version-1 file (r.data, r.size), its magic, version and checksum already checked.
+  static std::unique_ptr<BeatNetwork::Weights> member(const Reader& r) {
+    const unsigned char* data = r.data;
+    const std::size_t size = r.size;
     const auto header_len = read_le<std::uint32_t>(data + 12);
     if (std::size_t(header_len) > size - 24) r.fail("beat network header length past the end of the file");
     nlohmann::json h;
@@ -82,8 +143,8 @@ struct NetworkLoader {
     } catch (const std::exception& e) {
       r.fail(std::string("beat network header is not JSON: ") + e.what());
     }
-    auto net = std::shared_ptr<BeatNetwork>(new BeatNetwork());
-    BeatNetwork::Weights& w = *net->w_;
+    auto out = std::make_unique<BeatNetwork::Weights>();
+    BeatNetwork::Weights& w = *out;
     auto whole = [&](const nlohmann::json& v, const char* key) {
       if (!fits_int(v)) r.fail(std::string("beat network header: \"") + key + "\" is not a whole number of int's range");
       return v.get<int>();
@@ -232,7 +293,7 @@ struct NetworkLoader {
       auto ob = take(std::size_t(Kt));
       w.set_tempo_head(cw, cb, ow, ob);
     }
-    return net;
+    return out;
   }
 };
 

@@ -338,7 +338,7 @@ def main():
             export(model, mean, std, args, args.out,
                    f"robodance beat TCN, {params} parameters, causal={args.causal}, tempo head {args.tempo}"
                    f"{' (trained alone on ' + os.path.basename(args.init) + ')' if args.freeze else ''}, trained {mins:.0f} min on "
-                   f"{hours(train):.1f} h of rendered MIDI (train/render_midi.py, seed {args.seed}); "
+                   f"{hours(train):.1f} h of rendered MIDI (train/render_midi.py), training seed {args.seed}; "
                    f"valid loss {vl:.4f} at epoch {epoch}")
         if mins > args.minutes:
             break

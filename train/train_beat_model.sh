@@ -8,10 +8,12 @@
 #
 # Fixed seeds throughout. On the 2-core development machine: rendering
 # about 23 min (12.3 h of training and 1.6 h of held-out audio
-# in WORK_DIR: 6 GB), features 30 s, then both networks train side by side, one
-# core each: the offline one with 6 blocks (+-0.64 s; README "How far the
-# offline network looks") for 42 min, the causal one with 10 for --minutes
-# (default 38; the shipped causal run used 36).
+# in WORK_DIR: 6 GB), features 30 s, then three networks, two side by side
+# (one core each), about 85 min in all: the offline model is an ensemble of
+# two 6-block networks (+-0.64 s; README "How far the offline network
+# looks"), training seeds 1 and 2, 42 min each, joined by
+# train/join_networks.py; the causal one has 10 blocks and trains for
+# --minutes (default 38; the shipped causal run used 36).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 midi=${1:-../shared/corpus/midi}
@@ -40,10 +42,19 @@ mkdir -p "$work"
 for split in train valid; do
   find "$work/$split" -name '*.wav' -print0 | xargs -0 -n 64 build/release/robodance_features "$work/$split"
 done
-/usr/bin/python3 train/train_beat_model.py --data "$work" --out data/beat_tcn.rdnn --layers 6 --minutes 42 "$@" > "$work/train_offline.log" 2>&1 &
-offline=$!
+offline() {  # offline SEED [options]: one member of the offline ensemble
+  local seed=$1
+  shift
+  /usr/bin/python3 train/train_beat_model.py --data "$work" --out "$work/offline_$seed.rdnn" --layers 6 \
+    --minutes 42 --seed "$seed" "$@" > "$work/train_offline_$seed.log" 2>&1
+}
+failed() { echo "train_beat_model: training failed, see $work/train_*.log" >&2; exit 1; }
+offline 1 "$@" &
+first=$!
 /usr/bin/python3 train/train_beat_model.py --data "$work" --out data/beat_tcn_causal.rdnn --causal "$@" \
   > "$work/train_causal.log" 2>&1 &
 causal=$!
-wait $offline && wait $causal || { echo "train_beat_model: training failed, see $work/train_*.log" >&2; exit 1; }
-tail -n 1 "$work/train_offline.log" "$work/train_causal.log"
+wait $first && wait $causal || failed
+offline 2 "$@" || failed
+/usr/bin/python3 train/join_networks.py data/beat_tcn.rdnn "$work/offline_1.rdnn" "$work/offline_2.rdnn"
+tail -n 1 "$work"/train_offline_*.log "$work/train_causal.log"

@@ -95,7 +95,8 @@ cp tests/fixtures/toy_robot/urdf/toy.urdf "$c/urdf/toy.urdf"
 
 # The beat network: tiny valid ones with the shipped file's feature
 # settings and header layout (data/beat_tcn_causal.rdnn is 200 KB), one with
-# a tempo head, and the first bytes of the shipped file (refused: truncated).
+# a tempo head, an ensemble of two (format version 2), and the first bytes
+# of the shipped file (refused: truncated).
 python3 - "$c" <<'PY'
 import json, struct, sys
 c = sys.argv[1]
@@ -134,5 +135,9 @@ def tiny(tempo):
 open(f'{c}/beat_network/tiny_causal.rdnn', 'wb').write(tiny(False))
 open(f'{c}/beat_network/tiny_tempo.rdnn', 'wb').write(tiny(True))
 open(f'{c}/beat_network/shipped_head.rdnn', 'wb').write(raw[:16 + hlen + 64])
+members = [tiny(False), tiny(False)]
+ens = b'RDBEATNN' + struct.pack('<II', 2, len(members))
+ens += b''.join(struct.pack('<Q', len(m)) for m in members) + b''.join(members)
+open(f'{c}/beat_network/tiny_ensemble.rdnn', 'wb').write(ens + struct.pack('<Q', fnv(ens)))
 PY
 du -sh "$c"; find "$c" -type f | wc -l

@@ -84,7 +84,8 @@ std::size_t BeatNetwork::members() const { return w_.size(); }
 const std::string& BeatNetwork::description() const { return description_; }
 const BeatNetwork::Weights& BeatNetwork::weights(std::size_t member) const {
   if (member >= w_.size())
-    throw Error("beat network", "member " + std::to_string(member) + " of " + std::to_string(w_.size()));
+    throw Error("beat network", "no member " + std::to_string(member) + " (it has " + std::to_string(w_.size()) +
+                                    ", counted from 0)");
   return *w_[member];
 }
 

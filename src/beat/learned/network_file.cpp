@@ -113,7 +113,7 @@ struct NetworkLoader {
       if (fnv1a(data + at, std::size_t(len) - 8) != read_le<std::uint64_t>(data + at + len - 8))
         mr.fail("checksum mismatch");
       auto w = member(mr);
-      const BeatNetwork::Weights& first = w_of(*net, w);
+      const BeatNetwork::Weights& first = net->w_.empty() ? *w : *net->w_.front();
       if (!same_features(w->features, first.features))
         mr.fail("its feature settings differ from member 1's (an ensemble's members share one spectrogram)");
       if (w->tempo_hidden || first.tempo_hidden) mr.fail("an ensemble's members cannot have a tempo head");
@@ -127,10 +127,6 @@ struct NetworkLoader {
   }
 
  private:
-  static const BeatNetwork::Weights& w_of(const BeatNetwork& net, const std::unique_ptr<BeatNetwork::Weights>& w) {
-    return net.w_.empty() ? *w : *net.w_.front();
-  }
-
   // One version-1 file (r.data, r.size), its magic, version and checksum already checked.
   static std::unique_ptr<BeatNetwork::Weights> member(const Reader& r) {
     const unsigned char* data = r.data;

@@ -28,6 +28,11 @@ VALID_HOURS = 1.5                 # default; all the held-out songs make 4.5 h
 # their tempo moved into this range, to fill the beat DBN's range (55-215 BPM).
 FAST_BPM = (130.0, 215.0)
 FAST_SPEED = (0.6, 1.8)           # MIDI tempo factors beyond these sound unlike music
+# --synth-hours: the project's own example music (`robodance example`: a
+# drum-and-bass loop on an exact beat grid), at tempi log-uniform over the
+# DBN's range, a quarter of it in 3/4, a quarter with a linear tempo ramp.
+SYNTH_BPM = (55.0, 215.0)
+SYNTH_SECONDS = (30.0, 90.0)
 # Doom MUS conversions (140 Hz MUS clock, no musical tempo map): see freedoom/SOURCE.txt.
 MUS_LUMPS = {'D_INTRO', 'D_INTROA', 'D_DEAD', 'D_DM2INT', 'D_DM2TTL', 'D_OPENIN',
              'D_SHAWN', 'D_SHAWN2', 'D_THEDA3', 'D_THE_DA'}
@@ -300,19 +305,29 @@ def render_one(job):
         return item['name'], None, 0.0
     tmp = tempfile.mkdtemp(prefix='rm_', dir=os.path.join(out, 'tmp'))
     try:
-        mid = mido.MidiFile(item['path'])
-        mid, tm, drop_ch = modify_midi(item, p, mid)
-        mpath, raw = os.path.join(tmp, 'in.mid'), os.path.join(tmp, 'raw.f32')
-        mid.save(mpath)
-        fluidsynth(p, mpath, raw, min(MAX_S, mid.length) + 8)
+        if item['source'] == 'synth':
+            src = os.path.join(tmp, 'synth.wav')
+            cmd = [item['robodance'], 'example', '-o', src, '--bpm', f"{item['bpm']:.3f}",
+                   '--meter', str(item['meter']), '--seed', str(item['synth_seed']),
+                   '--duration', f"{item['est_s']:.1f}", '--beats', os.path.join(tmp, 'synth.beats')]
+            if item['bpm_end']:
+                cmd += ['--bpm-end', f"{item['bpm_end']:.3f}"]
+            run(cmd)
+            sox_in = [src]
+        else:
+            mid = mido.MidiFile(item['path'])
+            mid, tm, drop_ch = modify_midi(item, p, mid)
+            mpath, raw = os.path.join(tmp, 'in.mid'), os.path.join(tmp, 'raw.f32')
+            mid.save(mpath)
+            fluidsynth(p, mpath, raw, min(MAX_S, mid.length) + 8)
+            sox_in = ['-t', 'raw', '-e', 'float', '-b', '32', '-c', '2', '-r', str(SR), raw]
         # sox: mono, EQ, optional room reverb, crop. -G guards against clipping; biquad
         # EQ and reverb add no delay to the onsets.
         eff = ['channels', '1', 'bass', f"{p['bass']:.2f}", 'treble', f"{p['treble']:.2f}"]
         if p['reverb']:
             eff += ['reverb', f"{p['reverb']:.0f}"]
         eff += ['trim', '0', str(MAX_S)]
-        x = np.frombuffer(run(['sox', '-G', '-t', 'raw', '-e', 'float', '-b', '32', '-c', '2',
-                               '-r', str(SR), raw, '-t', 'raw', '-e', 'float', '-b', '32',
+        x = np.frombuffer(run(['sox', '-G'] + sox_in + ['-t', 'raw', '-e', 'float', '-b', '32',
                                '-r', str(SR), '-'] + eff).stdout, '<f4').astype(np.float64)
         rng = rng_for(seed, item['name'] + '/noise')
         if p['noise']:                     # noise level relative to the signal RMS
@@ -323,7 +338,11 @@ def render_one(job):
         if p['codec']:
             x = codec_roundtrip(x, p['codec'], tmp)
         dur = len(x) / SR
-        beats, downs = ground_truth(item, p, mid, tm)
+        if item['source'] == 'synth':   # every bar starts on a beat of the grid, the first too
+            beats = np.loadtxt(os.path.join(tmp, 'synth.beats'), ndmin=1)
+            downs = beats[::item['meter']]
+        else:
+            beats, downs = ground_truth(item, p, mid, tm)
         for ext, ts in (('.beats', beats), ('.downbeats', downs)):
             if ts is not None:
                 ts = ts[(ts >= 0) & (ts < dur)]
@@ -379,7 +398,7 @@ def plan(args):
         else:
             allsel = [it for lst in per_src.values() for it in lst]
             chosen[split] = [allsel[i] for i in rng.permutation(len(allsel))]
-    return chosen['train'] + chosen['valid'] + fast_pass(items, args)
+    return chosen['train'] + chosen['valid'] + fast_pass(items, args) + synth_pass(args)
 
 
 def fast_pass(items, args):
@@ -404,6 +423,28 @@ def fast_pass(items, args):
         it = dict(it, name=it['name'] + '_fast')
         it['params'] = dict(draw_params(it, args.seed), speed=bpm / it['bpm'])
         total += min(MAX_S, it['est_s'] / it['params']['speed'])
+        sel.append(it)
+    return sel
+
+
+def synth_pass(args):
+    """args.synth_hours of the project's own example music for training (its
+    own random stream, like fast_pass)."""
+    if args.synth_hours <= 0:
+        return []
+    rng = np.random.default_rng(args.seed + 2000)
+    total, sel = 0.0, []
+    while total < args.synth_hours * 3600:
+        k = len(sel)
+        bpm = float(np.exp(rng.uniform(*np.log(SYNTH_BPM))))
+        ramp = rng.random() < 0.25
+        end = float(np.clip(bpm * np.exp(rng.uniform(np.log(0.85), np.log(1.18))), *SYNTH_BPM))
+        it = dict(source='synth', name=f'synth_{k:04d}', split='train', bpm=bpm,
+                  bpm_end=end if ramp else 0.0, meter=3 if rng.random() < 0.25 else 4,
+                  synth_seed=k + 1, est_s=float(rng.uniform(*SYNTH_SECONDS)), robodance=args.robodance)
+        p = draw_params(it, args.seed)
+        it['params'] = dict(p, sf='robodance example', speed=1.0, transpose=0, fluid_fx=False, drop=None)
+        total += it['est_s']
         sel.append(it)
     return sel
 
@@ -434,6 +475,9 @@ def main():
                     help='held-out audio (model selection, development set)')
     ap.add_argument('--fast-hours', type=float, default=0.0,
                     help='extra training audio with the tempo moved to %g-%g BPM' % FAST_BPM)
+    ap.add_argument('--synth-hours', type=float, default=0.0,
+                    help="extra training audio from the project's own synthesiser (robodance example)")
+    ap.add_argument('--robodance', default='build/release/robodance', help='the CLI, for --synth-hours')
     ap.add_argument('--limit', type=int, default=0, help='render only N files per split')
     args = ap.parse_args()
     for d in ('train', 'valid', 'tmp'):

@@ -236,6 +236,32 @@ std::string load_error(const std::string& path) {
   return "";
 }
 
+// Pushing the features frame by frame gives the offline activations.
+void expect_streaming_equals_offline(std::shared_ptr<const BeatNetwork> net, const FeatureMatrix& f,
+                                     const Activations& offline) {
+  BeatNetworkStream s(std::move(net));
+  for (std::size_t t = 0; t < f.frames(); ++t) {
+    const auto o = s.push(f.frame(t));
+    ASSERT_NEAR(o.beat, offline.beat[t], 1e-5) << t;
+    ASSERT_NEAR(o.downbeat, offline.downbeat[t], 1e-5) << t;
+  }
+}
+
+// A corrupt file and the words its one-line error must contain.
+struct CorruptCase {
+  std::string name, bytes, expect;
+};
+void expect_one_line_errors(const std::vector<CorruptCase>& cases, const test::TempDir& dir) {
+  for (const CorruptCase& c : cases) {
+    const std::string path = dir.file(c.name + ".rdnn");
+    write(path, c.bytes);
+    const std::string e = load_error(path);
+    EXPECT_NE(e.find(path + ": "), std::string::npos) << c.name << ": " << e;
+    EXPECT_NE(e.find(c.expect), std::string::npos) << c.name << ": " << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << c.name;
+  }
+}
+
 TEST(LogSpectrogram, ASineLightsItsOwnBandAndFramesAreCentredAtTheDocumentedTime) {
   const SpectrogramConfig cfg;
   std::vector<float> x(44100);
@@ -331,13 +357,7 @@ TEST(BeatNetwork, StreamingGivesTheOfflineActivations) {
   write(dir.file("net.rdnn"), tiny.bytes());
   const auto net = BeatNetwork::load(dir.file("net.rdnn"));
   const FeatureMatrix f = log_spectrogram(test::drum_pattern(100.0, 4.0), net->features());
-  const Activations a = net->run(f);
-  BeatNetworkStream s(net);
-  for (std::size_t t = 0; t < f.frames(); ++t) {
-    const auto o = s.push(f.frame(t));
-    ASSERT_NEAR(o.beat, a.beat[t], 1e-5) << t;
-    ASSERT_NEAR(o.downbeat, a.downbeat[t], 1e-5) << t;
-  }
+  expect_streaming_equals_offline(net, f, net->run(f));
 }
 
 TEST(BeatNetwork, StreamingRefusesANetworkThatLooksAhead) {
@@ -377,12 +397,7 @@ TEST(BeatNetwork, AnEnsembleGivesTheMeanOfItsMembersActivationsOfflineAndStreami
       EXPECT_THROW(BeatNetworkStream{net}, Error);  // a and c look ahead
       continue;
     }
-    BeatNetworkStream s(net);
-    for (std::size_t t = 0; t < f.frames(); ++t) {
-      const auto o = s.push(f.frame(t));
-      ASSERT_NEAR(o.beat, got.beat[t], 1e-5) << t;
-      ASSERT_NEAR(o.downbeat, got.downbeat[t], 1e-5) << t;
-    }
+    expect_streaming_equals_offline(net, f, got);
   }
 }
 
@@ -405,10 +420,7 @@ TEST(BeatNetwork, ACorruptEnsembleIsAOneLineErrorNamingTheFileAndTheMember) {
   flipped[40] ^= 0x01;  // inside member 2's header; the container's checksum is made over it
   std::string other_gain = b.header();
   other_gain.replace(other_gain.find(R"("log_gain":1000.0)"), 17, R"("log_gain":100.0)");
-  struct Case {
-    std::string name, bytes, expect;
-  };
-  const std::vector<Case> cases = {
+  const std::vector<CorruptCase> cases = {
       {"none", ensemble_bytes({}), "ensemble of 0 members"},
       {"too many", ensemble_bytes({a.bytes()}, 17), "ensemble of 17 members"},
       {"past end", ensemble_bytes({a.bytes()}, 2), "runs past the end"},
@@ -421,14 +433,7 @@ TEST(BeatNetwork, ACorruptEnsembleIsAOneLineErrorNamingTheFileAndTheMember) {
       {"member header", ensemble_bytes({a.bytes(), b.bytes("{not json")}), "ensemble member 2: beat network header is not JSON"},
   };
   test::TempDir dir;
-  for (const Case& c : cases) {
-    const std::string path = dir.file(c.name + ".rdnn");
-    write(path, c.bytes);
-    const std::string e = load_error(path);
-    EXPECT_NE(e.find(path + ": "), std::string::npos) << c.name << ": " << e;
-    EXPECT_NE(e.find(c.expect), std::string::npos) << c.name << ": " << e;
-    EXPECT_EQ(e.find('\n'), std::string::npos) << c.name;
-  }
+  expect_one_line_errors(cases, dir);
   std::string trailing = good.substr(0, good.size() - 8) + "xyz";
   const std::uint64_t h = TinyNet::fnv(trailing);
   trailing.append(reinterpret_cast<const char*>(&h), 8);
@@ -443,14 +448,11 @@ TEST(BeatNetwork, ACorruptFileIsAOneLineErrorNamingTheFile) {
   const TinyNet tiny(false, 2u);
   test::TempDir dir;
   const std::string good = tiny.bytes();
-  struct Case {
-    std::string name, bytes, expect;
-  };
   std::string flipped = good;
   flipped[good.size() / 2] ^= 0x10;
   std::string bad_magic = good;
   bad_magic[0] = 'X';
-  std::vector<Case> cases = {
+  std::vector<CorruptCase> cases = {
       {"empty", "", "bad magic"},
       {"magic", bad_magic, "bad magic"},
       {"truncated", good.substr(0, good.size() - 100), "checksum"},
@@ -481,14 +483,7 @@ TEST(BeatNetwork, ACorruptFileIsAOneLineErrorNamingTheFile) {
   std::string unknown = tiny.header();
   unknown.replace(unknown.find(R"("downbeat"])"), 11, R"("downbeat","key"])");
   cases.push_back({"unknown output", tiny.bytes(unknown), "network outputs must be"});
-  for (const Case& c : cases) {
-    const std::string path = dir.file(c.name + ".rdnn");
-    write(path, c.bytes);
-    const std::string e = load_error(path);
-    EXPECT_NE(e.find(path + ": "), std::string::npos) << c.name << ": " << e;
-    EXPECT_NE(e.find(c.expect), std::string::npos) << c.name << ": " << e;
-    EXPECT_EQ(e.find('\n'), std::string::npos) << c.name;
-  }
+  expect_one_line_errors(cases, dir);
   EXPECT_NE(load_error(dir.file("absent.rdnn")).find("cannot open"), std::string::npos);
   write(dir.file("good.rdnn"), good);
   EXPECT_EQ(load_error(dir.file("good.rdnn")), "");

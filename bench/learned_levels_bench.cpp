@@ -3,8 +3,9 @@
 // Runs the network (or ensemble: train/join_networks.py) once per file,
 // decodes its activations at every setting asked for, and prints
 // per setting the mean F-measure (mir_eval's: beats before 5 s dropped,
-// +-70 ms) and how many files came out at double, half or another level
-// (median beat interval against the annotation's, 8 % tolerance).
+// +-70 ms), how many files came out at double, half or another level
+// (median beat interval against the annotation's, 8 % tolerance), and the
+// downbeats' mean F-measure over the files that have NAME.downbeats.
 //
 //   robodance_bench_learned_levels [--model FILE] [--weights 0,0.05] [--lambdas 16,24] DIR...
 //
@@ -106,8 +107,8 @@ int main(int argc, char** argv) {
     for (double l : lambdas)
       for (double w : weights) settings.push_back({w, l});
     struct Row {
-      double f = 0;
-      int dbl = 0, half = 0, other = 0;
+      double f = 0, down_f = 0;
+      int dbl = 0, half = 0, other = 0, down_files = 0;
     };
     std::vector<Row> rows(settings.size());
     int files = 0;
@@ -122,6 +123,8 @@ int main(int argc, char** argv) {
       std::sort(audio.begin(), audio.end());
       for (const auto& path : audio) {
         const auto ref = read_beats(fs::path(path).replace_extension(".beats"));
+        const auto down_path = fs::path(path).replace_extension(".downbeats");
+        const auto ref_down = fs::exists(down_path) ? read_beats(down_path) : std::vector<double>{};
         const auto samples = audio::load_mono(path.string(), net->features().sample_rate);
         const beat::Activations act = net->run(beat::log_spectrogram(samples, net->features()));
         const double dur = double(samples.size()) / net->features().sample_rate, ref_iv = median_interval(ref);
@@ -134,6 +137,7 @@ int main(int argc, char** argv) {
           const beat::Beats b = beat::beats_from_activations(act, dur, cfg);
           const double f = f_measure(ref, b.times_s), ratio = median_interval(b.times_s) / ref_iv;
           rows[w].f += f;
+          if (!ref_down.empty()) rows[w].down_f += f_measure(ref_down, b.downbeats_s), ++rows[w].down_files;
           const char* level = "";
           if (std::abs(ratio - 0.5) < 0.04) ++rows[w].dbl, level = "x2";
           else if (std::abs(ratio - 2.0) < 0.16) ++rows[w].half, level = "/2";
@@ -144,11 +148,12 @@ int main(int argc, char** argv) {
         std::fflush(stdout);
       }
     }
-    std::printf("\n| networks | observation_lambda | tempo_head_weight | files | mean F | double | half | other level |\n"
-                "|---|---|---|---|---|---|---|---|\n");
+    std::printf("\n| networks | observation_lambda | tempo_head_weight | files | mean F | double | half | other level | "
+                "downbeat F (files) |\n|---|---|---|---|---|---|---|---|---|\n");
     for (std::size_t w = 0; w < settings.size(); ++w)
-      std::printf("| %zu | %g | %g | %d | %.3f | %d | %d | %d |\n", net->members(), settings[w].lambda, settings[w].weight,
-                  files, files ? rows[w].f / files : 0.0, rows[w].dbl, rows[w].half, rows[w].other);
+      std::printf("| %zu | %g | %g | %d | %.3f | %d | %d | %d | %.3f (%d) |\n", net->members(), settings[w].lambda,
+                  settings[w].weight, files, files ? rows[w].f / files : 0.0, rows[w].dbl, rows[w].half, rows[w].other,
+                  rows[w].down_files ? rows[w].down_f / rows[w].down_files : 0.0, rows[w].down_files);
   } catch (const std::exception& e) {
     std::cerr << "robodance_bench_learned_levels: " << e.what() << "\n";
     return 1;

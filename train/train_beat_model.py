@@ -31,6 +31,8 @@ import time
 
 import numpy as np
 import torch
+
+from join_networks import MAGIC, fnv1a  # train/, beside this script
 import torch.nn as nn
 import torch.nn.functional as F
 
@@ -146,12 +148,9 @@ def export(model, mean, std, args, path, description):
                   outputs=outputs, features=FEATURES, **extra,
                   tensors=[[n, list(a.shape)] for n, a in arrays], description=description)
     hj = json.dumps(header, separators=(",", ":")).encode()
-    blob = b"RDBEATNN" + struct.pack("<II", 1, len(hj)) + hj
+    blob = MAGIC + struct.pack("<II", 1, len(hj)) + hj
     blob += b"".join(np.ascontiguousarray(a, dtype="<f4").tobytes() for _, a in arrays)
-    h = 1469598103934665603
-    for byte in blob:
-        h = ((h ^ byte) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
-    blob += struct.pack("<Q", h)
+    blob += struct.pack("<Q", fnv1a(blob))
     tmp = path + ".tmp"
     with open(tmp, "wb") as f:
         f.write(blob)
@@ -162,7 +161,7 @@ def load_rdnn(model, path):
     """Copies an .rdnn file's TCN weights into model; returns (mean, std)."""
     with open(path, "rb") as f:
         blob = f.read()
-    if blob[:8] != b"RDBEATNN":
+    if blob[:8] != MAGIC:
         sys.exit(f"train_beat_model: {path}: not a beat network file")
     n = struct.unpack("<I", blob[12:16])[0]
     header = json.loads(blob[16:16 + n])

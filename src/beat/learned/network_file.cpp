@@ -57,6 +57,9 @@ T read_le(const unsigned char* p) {
   return v;
 }
 
+// A file's (or an ensemble member's) last 8 bytes are the checksum of the rest.
+bool checksum_ok(const unsigned char* p, std::size_t n) { return fnv1a(p, n - 8) == read_le<std::uint64_t>(p + n - 8); }
+
 // nlohmann's get<int>() of 1e300 is undefined behaviour and of 2^32 + 1 a silent 1.
 bool fits_int(const nlohmann::json& v) {
   if (v.is_number_unsigned()) return v.get<std::uint64_t>() <= std::uint64_t(INT_MAX);
@@ -89,8 +92,7 @@ struct NetworkLoader {
     if (version != kVersion && version != kEnsembleVersion)
       r.fail("beat network format version " + std::to_string(version) + ", this robodance reads versions " +
              std::to_string(kVersion) + " and " + std::to_string(kEnsembleVersion));
-    const auto stored = read_le<std::uint64_t>(data + size - 8);
-    if (fnv1a(data, size - 8) != stored) r.fail("beat network checksum mismatch (corrupt or truncated file)");
+    if (!checksum_ok(data, size)) r.fail("beat network checksum mismatch (corrupt or truncated file)");
     auto net = std::shared_ptr<BeatNetwork>(new BeatNetwork());
     if (version == kVersion) {
       net->w_.push_back(member(r));
@@ -110,13 +112,12 @@ struct NetworkLoader {
       Reader mr{name, data + at, std::size_t(len), "ensemble member " + std::to_string(k + 1) + ": "};
       if (len < 24 || std::memcmp(data + at, kMagic, 8) != 0 || read_le<std::uint32_t>(data + at + 8) != kVersion)
         mr.fail("not a version-1 beat network");
-      if (fnv1a(data + at, std::size_t(len) - 8) != read_le<std::uint64_t>(data + at + len - 8))
-        mr.fail("checksum mismatch");
+      if (!checksum_ok(data + at, std::size_t(len))) mr.fail("checksum mismatch");
       auto w = member(mr);
       const BeatNetwork::Weights& first = net->w_.empty() ? *w : *net->w_.front();
       if (!same_features(w->features, first.features))
         mr.fail("its feature settings differ from member 1's (an ensemble's members share one spectrogram)");
-      if (w->tempo_hidden || first.tempo_hidden) mr.fail("an ensemble's members cannot have a tempo head");
+      if (w->tempo_hidden) mr.fail("an ensemble's members cannot have a tempo head");
       description += " [" + std::to_string(k + 1) + "] " + w->description;
       net->w_.push_back(std::move(w));
       at += std::size_t(len);

@@ -6,8 +6,12 @@
 // +-70 ms), how many files came out at double, half or another level
 // (median beat interval against the annotation's, 8 % tolerance), and the
 // downbeats' mean F-measure over the files that have NAME.downbeats.
+// --level-rules adds, per setting, a row where the multifeature method's
+// metrical-level rules (src/beat/multifeature/level.cpp, tuned on the synth
+// corpus) may halve or double the DBN's level: the DBN decodes again with its
+// tempo range narrowed to +-30 % around the new level.
 //
-//   robodance_bench_learned_levels [--model FILE] [--weights 0,0.05] [--lambdas 16,24] DIR...
+//   robodance_bench_learned_levels [--model FILE] [--weights 0,0.05] [--lambdas 16,24] [--level-rules] DIR...
 //
 // DIR holds NAME.{wav,flac,ogg,mp3} with NAME.beats (the corpora of
 // ../shared/corpus and train/render_midi.py's renders). The weights are
@@ -25,7 +29,9 @@
 
 #include "robodance/audio/decoder.hpp"
 #include "robodance/beat/learned.hpp"
+#include "robodance/beat/multifeature.hpp"
 #include "robodance/error.hpp"
+#include "detail.hpp"  // src/beat/multifeature: the level rules under test
 
 namespace {
 namespace fs = std::filesystem;
@@ -68,6 +74,20 @@ double median_interval(const std::vector<double>& b) {
   return d[d.size() / 2];
 }
 
+// The DBN's beats moved by the multifeature level rules (halve or double; the
+// rules' 3/2 answer is left alone), or `b` itself when they keep the level.
+beat::Beats with_level_rules(const beat::Beats& b, const beat::Activations& act, double dur, beat::LearnedConfig cfg,
+                             const beat::OnsetFeatures& f, std::span<const float> odf,
+                             const beat::MultifeatureConfig& mc) {
+  std::vector<double> frames;  // the multifeature frames of the beats
+  for (double t : b.times_s) frames.push_back((t + mc.latency_s) * f.frame_rate_hz);
+  const double factor = beat::detail::level_change(beat::detail::level_stats(f, odf, frames, mc), b.bpm, mc.level);
+  if (factor != 0.5 && factor != 2.0) return b;
+  cfg.dbn.min_bpm = b.bpm * factor / 1.3;
+  cfg.dbn.max_bpm = b.bpm * factor * 1.3;
+  return beat::beats_from_activations(act, dur, cfg);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -75,6 +95,7 @@ int main(int argc, char** argv) {
   std::vector<double> weights = {0.0, 0.02, 0.05, 0.1, 0.2};
   std::vector<double> lambdas = {beat::BeatDbnConfig{}.observation_lambda};
   std::vector<fs::path> dirs;
+  bool level_rules = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto list = [&](std::vector<double>& v) {
@@ -88,6 +109,8 @@ int main(int argc, char** argv) {
       list(weights);
     } else if (a == "--lambdas" && i + 1 < argc) {
       list(lambdas);
+    } else if (a == "--level-rules") {
+      level_rules = true;
     } else {
       dirs.push_back(a);
     }
@@ -102,10 +125,15 @@ int main(int argc, char** argv) {
     if (!net->has_tempo_head()) std::cerr << "note: this network has no tempo head; every weight decodes alike\n";
     struct Setting {
       double weight, lambda;
+      bool rules;
     };
     std::vector<Setting> settings;
     for (double l : lambdas)
-      for (double w : weights) settings.push_back({w, l});
+      for (double w : weights) {
+        settings.push_back({w, l, false});
+        if (level_rules) settings.push_back({w, l, true});
+      }
+    const beat::MultifeatureConfig mc;
     struct Row {
       double f = 0, down_f = 0;
       int dbl = 0, half = 0, other = 0, down_files = 0;
@@ -128,13 +156,24 @@ int main(int argc, char** argv) {
         const auto samples = audio::load_mono(path.string(), net->features().sample_rate);
         const beat::Activations act = net->run(beat::log_spectrogram(samples, net->features()));
         const double dur = double(samples.size()) / net->features().sample_rate, ref_iv = median_interval(ref);
+        beat::OnsetFeatures onset;
+        std::vector<float> odf;
+        if (level_rules) {
+          beat::MultifeatureOnset o(mc);
+          o.push_samples(mc.sample_rate == net->features().sample_rate
+                             ? samples
+                             : audio::load_mono(path.string(), mc.sample_rate));
+          onset = o.features();
+          odf = beat::onset_function(onset, mc);
+        }
         ++files;
         std::printf("%-40s", path.filename().string().c_str());
         for (std::size_t w = 0; w < settings.size(); ++w) {
           beat::LearnedConfig cfg;
           cfg.dbn.tempo_head_weight = settings[w].weight;
           cfg.dbn.observation_lambda = int(settings[w].lambda);
-          const beat::Beats b = beat::beats_from_activations(act, dur, cfg);
+          beat::Beats b = beat::beats_from_activations(act, dur, cfg);
+          if (settings[w].rules) b = with_level_rules(b, act, dur, cfg, onset, odf, mc);
           const double f = f_measure(ref, b.times_s), ratio = median_interval(b.times_s) / ref_iv;
           rows[w].f += f;
           if (!ref_down.empty()) rows[w].down_f += f_measure(ref_down, b.downbeats_s), ++rows[w].down_files;
@@ -148,11 +187,11 @@ int main(int argc, char** argv) {
         std::fflush(stdout);
       }
     }
-    std::printf("\n| networks | observation_lambda | tempo_head_weight | files | mean F | double | half | other level | "
-                "downbeat F (files) |\n|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("\n| networks | observation_lambda | tempo_head_weight | level rules | files | mean F | double | half | other level | "
+                "downbeat F (files) |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for (std::size_t w = 0; w < settings.size(); ++w)
-      std::printf("| %zu | %g | %g | %d | %.3f | %d | %d | %d | %.3f (%d) |\n", net->members(), settings[w].lambda,
-                  settings[w].weight, files, files ? rows[w].f / files : 0.0, rows[w].dbl, rows[w].half, rows[w].other,
+      std::printf("| %zu | %g | %g | %s | %d | %.3f | %d | %d | %d | %.3f (%d) |\n", net->members(), settings[w].lambda,
+                  settings[w].weight, settings[w].rules ? "yes" : "no", files, files ? rows[w].f / files : 0.0, rows[w].dbl, rows[w].half, rows[w].other,
                   rows[w].down_files ? rows[w].down_f / rows[w].down_files : 0.0, rows[w].down_files);
   } catch (const std::exception& e) {
     std::cerr << "robodance_bench_learned_levels: " << e.what() << "\n";

@@ -83,8 +83,9 @@ beat::Beats with_level_rules(const beat::Beats& b, const beat::Activations& act,
   for (double t : b.times_s) frames.push_back((t + mc.latency_s) * f.frame_rate_hz);
   const double factor = beat::detail::level_change(beat::detail::level_stats(f, odf, frames, mc), b.bpm, mc.level);
   if (factor != 0.5 && factor != 2.0) return b;
-  cfg.dbn.min_bpm = b.bpm * factor / 1.3;
-  cfg.dbn.max_bpm = b.bpm * factor * 1.3;
+  constexpr double range = 1.3;  // the new level +-30 %: room for the file's tempo changes
+  cfg.dbn.min_bpm = b.bpm * factor / range;
+  cfg.dbn.max_bpm = b.bpm * factor * range;
   return beat::beats_from_activations(act, dur, cfg);
 }
 
@@ -168,30 +169,35 @@ int main(int argc, char** argv) {
         }
         ++files;
         std::printf("%-40s", path.filename().string().c_str());
-        for (std::size_t w = 0; w < settings.size(); ++w) {
+        auto score = [&](Row& row, const beat::Beats& b) {
+          const double f = f_measure(ref, b.times_s), ratio = median_interval(b.times_s) / ref_iv;
+          row.f += f;
+          if (!ref_down.empty()) row.down_f += f_measure(ref_down, b.downbeats_s), ++row.down_files;
+          const char* level = "";
+          if (std::abs(ratio - 0.5) < 0.04) ++row.dbl, level = "x2";
+          else if (std::abs(ratio - 2.0) < 0.16) ++row.half, level = "/2";
+          else if (std::abs(ratio - 1.0) > 0.08) ++row.other, level = "?";
+          std::printf(" %5.3f%-2s", f, level);
+        };
+        // A --level-rules row follows its plain row and starts from the same decode.
+        for (std::size_t w = 0; w < settings.size(); w += level_rules ? 2 : 1) {
           beat::LearnedConfig cfg;
           cfg.dbn.tempo_head_weight = settings[w].weight;
           cfg.dbn.observation_lambda = int(settings[w].lambda);
-          beat::Beats b = beat::beats_from_activations(act, dur, cfg);
-          if (settings[w].rules) b = with_level_rules(b, act, dur, cfg, onset, odf, mc);
-          const double f = f_measure(ref, b.times_s), ratio = median_interval(b.times_s) / ref_iv;
-          rows[w].f += f;
-          if (!ref_down.empty()) rows[w].down_f += f_measure(ref_down, b.downbeats_s), ++rows[w].down_files;
-          const char* level = "";
-          if (std::abs(ratio - 0.5) < 0.04) ++rows[w].dbl, level = "x2";
-          else if (std::abs(ratio - 2.0) < 0.16) ++rows[w].half, level = "/2";
-          else if (std::abs(ratio - 1.0) > 0.08) ++rows[w].other, level = "?";
-          std::printf(" %5.3f%-2s", f, level);
+          const beat::Beats b = beat::beats_from_activations(act, dur, cfg);
+          score(rows[w], b);
+          if (level_rules) score(rows[w + 1], with_level_rules(b, act, dur, cfg, onset, odf, mc));
         }
         std::printf("\n");
         std::fflush(stdout);
       }
     }
-    std::printf("\n| networks | observation_lambda | tempo_head_weight | level rules | files | mean F | double | half | other level | "
-                "downbeat F (files) |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("\n| networks | observation_lambda | tempo_head_weight | level rules | files | mean F | double | half | "
+                "other level | downbeat F (files) |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for (std::size_t w = 0; w < settings.size(); ++w)
       std::printf("| %zu | %g | %g | %s | %d | %.3f | %d | %d | %d | %.3f (%d) |\n", net->members(), settings[w].lambda,
-                  settings[w].weight, settings[w].rules ? "yes" : "no", files, files ? rows[w].f / files : 0.0, rows[w].dbl, rows[w].half, rows[w].other,
+                  settings[w].weight, settings[w].rules ? "yes" : "no", files, files ? rows[w].f / files : 0.0,
+                  rows[w].dbl, rows[w].half, rows[w].other,
                   rows[w].down_files ? rows[w].down_f / rows[w].down_files : 0.0, rows[w].down_files);
   } catch (const std::exception& e) {
     std::cerr << "robodance_bench_learned_levels: " << e.what() << "\n";

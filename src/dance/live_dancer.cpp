@@ -196,11 +196,12 @@ std::optional<LiveMove> LiveDancer::on_beat(const LiveBeat& beat, const std::vec
   // A beat a little later (the prediction moved by a few ms, or the tempo
   // slowed) starts it there too, a hair longer: a hold of a few ms between
   // two moves would be a goal of its own to a real robot, too short to be
-  // sent on time. Only a gap of more than kMaxJoin beats is held.
+  // sent on time. Only a gap of more than kMaxJoin beats is held, and a
+  // deadline already past when the beat is announced (a slow tempo slowing
+  // further) is never a start: the move would begin before it was made.
   constexpr double kMaxJoin = 0.25;
-  const Seconds start_s = d.moves > 0 && beat.time_s <= d.deadline_s + kMaxJoin * period
-                              ? d.deadline_s
-                              : std::max(beat.time_s, d.deadline_s);
+  const bool join = d.moves > 0 && beat.time_s <= d.deadline_s + kMaxJoin * period && d.deadline_s >= beat.known_at_s;
+  const Seconds start_s = join ? d.deadline_s : std::max(beat.time_s, d.deadline_s);
   const Seconds duration_s = beat.time_s + d.cfg.learning.beats_per_move * period - start_s;
   const int band = d.usable_band(d.cfg.bands.band_of(beat.bpm), listeners, beat.known_at_s);
   if (band < 0) return std::nullopt;

@@ -427,6 +427,40 @@ TEST(LiveDance, BandTablesAreLearnedAtTheBandsFastestTempo) {
   EXPECT_EQ(dancer.bands_learned(), 2);
 }
 
+TEST(LiveDance, AMoveNeverStartsBeforeItIsScheduled) {
+  // 60 BPM: a beat up to a quarter period after the previous deadline joins
+  // the two moves (start at the deadline), but only while that deadline is
+  // still ahead of the stream when the beat is announced.
+  const robot::PoseSet poses = robot::baxter_poses();
+  robot::KinematicBackend robot(robot::baxter());
+  LiveDanceConfig cfg;
+  cfg.learn_in_background = false;
+  auto learner = [&](Bpm) {
+    learn::LearningResult r;
+    r.table = learn::QTable::for_poses(poses);
+    r.rewards = {2.0};
+    return r;
+  };
+  Recorder rec;
+  std::vector<LiveListener*> listeners{&rec};
+  {
+    LiveDancer dancer(robot, poses, cfg, learner);
+    ASSERT_TRUE(dancer.on_beat({7.0, 60.0, 0.5, 6.85}, listeners));  // due 11.0
+    const auto joined = dancer.on_beat({11.1, 60.0, 0.5, 10.95}, listeners);
+    ASSERT_TRUE(joined);
+    EXPECT_DOUBLE_EQ(joined->start_s, 11.0) << "joined at the deadline";
+  }
+  robot::KinematicBackend robot2(robot::baxter());
+  LiveDancer dancer(robot2, poses, cfg, learner);
+  ASSERT_TRUE(dancer.on_beat({7.0, 60.0, 0.5, 6.85}, listeners));
+  // The tempo slowed: the beat is announced after the deadline has passed.
+  const auto late = dancer.on_beat({11.2, 60.0, 0.5, 11.05}, listeners);
+  ASSERT_TRUE(late);
+  EXPECT_GE(late->start_s, late->scheduled_at_s) << "a start in the past";
+  EXPECT_DOUBLE_EQ(late->start_s, 11.2) << "on its beat";
+  EXPECT_NEAR(late->start_s + late->duration_s, 15.2, 1e-12);
+}
+
 // A robot whose moves take real time: execute() blocks until the test opens
 // the gate (so what the session does meanwhile does not depend on speed),
 // and throws at move `fail_at` (a fault of the real robot).

@@ -1,5 +1,6 @@
 // robodance_bench_learned_levels: how the learned tracker's metrical level
-// depends on the beat DBN's settings (tempo-head weight, observation lambda).
+// depends on the beat DBN's settings (tempo-head weight, observation lambda,
+// beat region width).
 // Runs the network (or ensemble: train/join_networks.py) once per file,
 // decodes its activations at every setting asked for, and prints
 // per setting the mean F-measure (mir_eval's: beats before 5 s dropped,
@@ -10,8 +11,12 @@
 // metrical-level rules (src/beat/multifeature/level.cpp, tuned on the synth
 // corpus) may halve or double the DBN's level: the DBN decodes again with its
 // tempo range narrowed to +-30 % around the new level.
+// --causal scores the live path instead (`--realtime`, `live`): the causal
+// network (the default one, or --model FILE) through LearnedTracker, the DBN
+// filtered forward, every beat as announced.
 //
-//   robodance_bench_learned_levels [--model FILE] [--weights 0,0.05] [--lambdas 16,24] [--level-rules] DIR...
+//   robodance_bench_learned_levels [--model FILE] [--causal] [--weights 0,0.05] [--lambdas 16,24]
+//                                  [--regions 0,3] [--level-rules] DIR...
 //
 // DIR holds NAME.{wav,flac,ogg,mp3} with NAME.beats (the corpora of
 // ../shared/corpus and train/render_midi.py's renders). The weights are
@@ -95,8 +100,9 @@ int main(int argc, char** argv) {
   std::string model;
   std::vector<double> weights = {0.0, 0.02, 0.05, 0.1, 0.2};
   std::vector<double> lambdas = {beat::BeatDbnConfig{}.observation_lambda};
+  std::vector<double> regions = {beat::BeatDbnConfig{}.beat_region_frames};
   std::vector<fs::path> dirs;
-  bool level_rules = false;
+  bool level_rules = false, causal = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto list = [&](std::vector<double>& v) {
@@ -110,30 +116,37 @@ int main(int argc, char** argv) {
       list(weights);
     } else if (a == "--lambdas" && i + 1 < argc) {
       list(lambdas);
+    } else if (a == "--regions" && i + 1 < argc) {
+      list(regions);
+    } else if (a == "--causal") {
+      causal = true;
     } else if (a == "--level-rules") {
       level_rules = true;
     } else {
       dirs.push_back(a);
     }
   }
-  if (dirs.empty()) {
-    std::cerr << "usage: robodance_bench_learned_levels [--model FILE] [--weights W,W,...] [--lambdas L,L,...] "
-                 "DIR...\n";
+  if (dirs.empty() || (causal && level_rules)) {
+    std::cerr << "usage: robodance_bench_learned_levels [--model FILE] [--causal] [--weights W,W,...] "
+                 "[--lambdas L,L,...] [--regions R,R,...] [--level-rules (not with --causal)] DIR...\n";
     return 2;
   }
   try {
-    const auto net = model.empty() ? beat::BeatNetwork::load_default() : beat::BeatNetwork::load(model);
+    const auto net = !model.empty() ? beat::BeatNetwork::load(model)
+                     : causal       ? beat::BeatNetwork::load_default_causal()
+                                    : beat::BeatNetwork::load_default();
     if (!net->has_tempo_head()) std::cerr << "note: this network has no tempo head; every weight decodes alike\n";
     struct Setting {
-      double weight, lambda;
+      double weight, lambda, region;
       bool rules;
     };
     std::vector<Setting> settings;
-    for (double l : lambdas)
-      for (double w : weights) {
-        settings.push_back({w, l, false});
-        if (level_rules) settings.push_back({w, l, true});
-      }
+    for (double r : regions)
+      for (double l : lambdas)
+        for (double w : weights) {
+          settings.push_back({w, l, r, false});
+          if (level_rules) settings.push_back({w, l, r, true});
+        }
     const beat::MultifeatureConfig mc;
     struct Row {
       double f = 0, down_f = 0;
@@ -155,7 +168,8 @@ int main(int argc, char** argv) {
         const auto down_path = fs::path(path).replace_extension(".downbeats");
         const auto ref_down = fs::exists(down_path) ? read_beats(down_path) : std::vector<double>{};
         const auto samples = audio::load_mono(path.string(), net->features().sample_rate);
-        const beat::Activations act = net->run(beat::log_spectrogram(samples, net->features()));
+        const beat::Activations act =
+            causal ? beat::Activations{} : net->run(beat::log_spectrogram(samples, net->features()));
         const double dur = double(samples.size()) / net->features().sample_rate, ref_iv = median_interval(ref);
         beat::OnsetFeatures onset;
         std::vector<float> odf;
@@ -172,7 +186,7 @@ int main(int argc, char** argv) {
         auto score = [&](Row& row, const beat::Beats& b) {
           const double f = f_measure(ref, b.times_s), ratio = median_interval(b.times_s) / ref_iv;
           row.f += f;
-          if (!ref_down.empty()) row.down_f += f_measure(ref_down, b.downbeats_s), ++row.down_files;
+          if (!causal && !ref_down.empty()) row.down_f += f_measure(ref_down, b.downbeats_s), ++row.down_files;
           const char* level = "";
           if (std::abs(ratio - 0.5) < 0.04) ++row.dbl, level = "x2";
           else if (std::abs(ratio - 2.0) < 0.16) ++row.half, level = "/2";
@@ -184,7 +198,11 @@ int main(int argc, char** argv) {
           beat::LearnedConfig cfg;
           cfg.dbn.tempo_head_weight = settings[w].weight;
           cfg.dbn.observation_lambda = int(settings[w].lambda);
-          const beat::Beats b = beat::beats_from_activations(act, dur, cfg);
+          cfg.dbn.beat_region_frames = int(settings[w].region);
+          beat::LearnedTrackerConfig live;
+          live.dbn = cfg.dbn;
+          const beat::Beats b = causal ? beat::track_learned_causal(samples, net, live)
+                                       : beat::beats_from_activations(act, dur, cfg);
           score(rows[w], b);
           if (level_rules) score(rows[w + 1], with_level_rules(b, act, dur, cfg, onset, odf, mc));
         }
@@ -192,10 +210,12 @@ int main(int argc, char** argv) {
         std::fflush(stdout);
       }
     }
-    std::printf("\n| networks | observation_lambda | tempo_head_weight | level rules | files | mean F | double | half | "
-                "other level | downbeat F (files) |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("\n| decoding | networks | observation_lambda | beat_region_frames | tempo_head_weight | level rules | "
+                "files | mean F | double | half | other level | downbeat F (files) |\n"
+                "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (std::size_t w = 0; w < settings.size(); ++w)
-      std::printf("| %zu | %g | %g | %s | %d | %.3f | %d | %d | %d | %.3f (%d) |\n", net->members(), settings[w].lambda,
+      std::printf("| %s | %zu | %g | %g | %g | %s | %d | %.3f | %d | %d | %d | %.3f (%d) |\n",
+                  causal ? "causal" : "offline", net->members(), settings[w].lambda, settings[w].region,
                   settings[w].weight, settings[w].rules ? "yes" : "no", files, files ? rows[w].f / files : 0.0,
                   rows[w].dbl, rows[w].half, rows[w].other,
                   rows[w].down_files ? rows[w].down_f / rows[w].down_files : 0.0, rows[w].down_files);

@@ -12,8 +12,9 @@
 # (one core each), about 85 min in all: the offline model is an ensemble of
 # two 6-block networks (+-0.64 s; README "How far the offline network
 # looks"), training seeds 1 and 2, 42 min each, joined by
-# train/join_networks.py; the causal one has 10 blocks and trains for
-# --minutes (default 38; the shipped causal run used 36).
+# train/join_networks.py; the causal one has 10 blocks, training seed 4,
+# 34 min (README "Other causal networks": the best of four seeds on the
+# development sets).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 midi=${1:-../shared/corpus/midi}
@@ -51,7 +52,8 @@ offline() {  # offline SEED [options]: one member of the offline ensemble
 failed() { echo "train_beat_model: training failed, see $work/train_*.log" >&2; exit 1; }
 offline 1 "$@" &
 first=$!
-/usr/bin/python3 train/train_beat_model.py --data "$work" --out data/beat_tcn_causal.rdnn --causal "$@" \
+/usr/bin/python3 train/train_beat_model.py --data "$work" --out data/beat_tcn_causal.rdnn --causal \
+  --seed 4 --minutes 34 "$@" \
   > "$work/train_causal.log" 2>&1 &
 causal=$!
 wait $first && wait $causal || failed

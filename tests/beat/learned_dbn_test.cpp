@@ -148,6 +148,38 @@ TEST(BeatDbn, BadConfigIsNamed) {
   EXPECT_TRUE(decode_beats_dbn({}).empty());
 }
 
+TEST(BeatDbn, AFixedBeatRegionHearsTheWeakBeatsOfBroadPeaks) {
+  // 128 BPM, peaks 9 frames wide, strong and weak beats alternating: the
+  // network's activation on a kick-snare pattern. A region a fixed 3 frames
+  // wide scores the weak beats as beats at either level, so 128 BPM wins.
+  const std::size_t T = 2000;
+  const double period = 6000.0 / 128.0;
+  const auto ref = grid(50.0, period, T);
+  const float shape[] = {0.05f, 0.2f, 0.4f, 1.0f, 0.9f, 0.7f, 0.45f, 0.25f, 0.1f};
+  std::vector<float> a(T, 0.0f);
+  for (std::size_t k = 0; k < ref.size(); ++k)
+    for (long d = 0; d < 9; ++d) {
+      const long f = std::lround(ref[k]) - 3 + d;
+      if (f >= 0 && f < long(T)) a[std::size_t(f)] += (k % 2 ? 0.2f : 0.45f) * shape[d];
+    }
+  BeatDbnConfig c;
+  c.beat_region_frames = 3;
+  const auto beats = decode_beats_dbn(a, c);
+  EXPECT_GE(f_measure_frames(ref, beats), 0.95);
+  BeatDbnFilter f(c);
+  for (std::size_t t = 0; t < T; ++t) {
+    f.push(a[t]);
+    if (t > 500) {
+      EXPECT_NEAR(f.bpm(), 128.0, 5.0) << t;
+    }
+  }
+  BeatDbnConfig wide;
+  wide.beat_region_frames = 15;  // more than half of 215 BPM's 28-frame period
+  EXPECT_THROW(BeatDbnFilter{wide}, Error);
+  wide.beat_region_frames = -1;
+  EXPECT_THROW(decode_beats_dbn(a, wide), Error);
+}
+
 TEST(BeatDbnFilter, PredictsTheNextBeatOfASteadyActivation) {
   for (double bpm : {75.0, 120.0, 180.0}) {
     const std::size_t T = 1500;

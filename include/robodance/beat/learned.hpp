@@ -193,6 +193,12 @@ struct BeatDbnConfig {
   /// The 1/lambda of a beat period around a beat is "at a beat". madmom's 16;
   /// 24 measured better on the development sets (see README, DBN settings).
   int observation_lambda = 24;
+  /// The beat region's width in frames for every tempo; 0: a 1/observation_lambda
+  /// of each period (madmom). A network's activation peak is about as wide
+  /// at any tempo, so a region that grows with the period lets a broad peak
+  /// fill more of a slow tempo's beat states than of a fast one's, a lean
+  /// to the slower level.
+  int beat_region_frames = 0;
   /// Log-Gaussian tempo prior added to every frame's score: the metrical
   /// level the activations leave open (say 90 vs 180 BPM) goes to the tempo
   /// nearer prior_bpm. prior_weight 0 turns it off.
@@ -280,7 +286,11 @@ class BeatDbnFilter {
 
 /// The causal learned tracker's parameters.
 struct LearnedTrackerConfig {
-  BeatDbnConfig dbn;
+  /// The offline decoder's settings but a beat region of 1/20 of the period:
+  /// on the development sets the filter's best (README, "The live filter's
+  /// beat region"), and the width at which the causal network's broad
+  /// peaks on a kick-snare pattern stop pulling the filter to half tempo.
+  BeatDbnConfig dbn = {.observation_lambda = 20};
   /// A beat is announced once, when the filtered state says it is due within
   /// this much of the audio heard so far, so a listener can act on it before
   /// it sounds. It is never revised.

@@ -32,6 +32,8 @@ void BeatDbnConfig::validate() const {
           transition_lambda);
   require(observation_lambda >= 2 && observation_lambda <= 1000, "observation_lambda", "in 2..1000",
           observation_lambda);
+  require(beat_region_frames >= 0 && beat_region_frames <= 60.0 * frame_rate_hz / max_bpm / 2.0,
+          "beat_region_frames", "0 or at most half the beat period of max_bpm", beat_region_frames);
   require(std::isfinite(prior_bpm) && prior_bpm > 0.0, "prior_bpm", "positive", prior_bpm);
   require(std::isfinite(prior_octaves) && prior_octaves > 0.0, "prior_octaves", "positive", prior_octaves);
   require(std::isfinite(prior_weight) && prior_weight >= 0.0, "prior_weight", ">= 0", prior_weight);
@@ -58,7 +60,8 @@ DbnModel::DbnModel(const BeatDbnConfig& cfg) {
   offset.resize(n + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
     offset[i + 1] = offset[i] + std::size_t(interval[i]);
-    region.push_back(std::max(1, int(std::ceil(double(interval[i]) / cfg.observation_lambda))));
+    region.push_back(cfg.beat_region_frames > 0 ? cfg.beat_region_frames
+                                                : std::max(1, int(std::ceil(double(interval[i]) / cfg.observation_lambda))));
     before.push_back(region.back() / 2);
     after.push_back(region.back() - before.back());
     const double bpm = 60.0 * cfg.frame_rate_hz / interval[i];

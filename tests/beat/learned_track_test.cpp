@@ -72,6 +72,28 @@ TEST(LearnedModel, RenderedMidiClipsItNeverTrainedOn) {
   EXPECT_TRUE(std::abs(b.bpm - ref_bpm) < 0.04 * ref_bpm || std::abs(b.bpm - 2 * ref_bpm) < 0.08 * ref_bpm) << b.bpm;
 }
 
+TEST(LearnedModel, DownbeatsOfRenderedMidiClips) {
+  const auto net = BeatNetwork::load_default();
+  auto track = [&](const std::string& name) {
+    audio::MonoStream stream(fixture(name + ".ogg"));
+    return track_learned(stream, *net);
+  };
+  // The drummer's bars (the MIDI's own, 4/4): every one, and nothing else.
+  const Beats drums = track("groove_funk_108");
+  EXPECT_EQ(drums.meter, 4);
+  EXPECT_GE(test::beat_f_measure(read_beats(fixture("groove_funk_108.downbeats")), drums.downbeats_s), 0.9);
+  // The pianist's bars, heard at double tempo as its beats are (above): every
+  // bar start is a downbeat, with the half-bars between them.
+  const auto bars = read_beats(fixture("pop909_880_piano.downbeats"));
+  ASSERT_GE(bars.size(), 4u);
+  const Beats piano = track("pop909_880_piano");
+  std::size_t found = 0;
+  for (double r : bars)
+    found += std::any_of(piano.downbeats_s.begin(), piano.downbeats_s.end(), [&](double t) { return std::abs(t - r) <= 0.07; });
+  EXPECT_EQ(found, bars.size());
+  EXPECT_LE(piano.downbeats_s.size(), 2 * bars.size() + 2);
+}
+
 TEST(LearnedModel, SameInputSameBeatsBitForBit) {
   const auto net = BeatNetwork::load_default();
   const auto x = test::drum_pattern(113.0, 12.0);

@@ -1,6 +1,6 @@
 // robodance_bench_learned_levels: how the learned tracker's metrical level
 // depends on the beat DBN's settings (tempo-head weight, observation lambda,
-// beat region width).
+// beat region width, transition lambda).
 // Runs the network (or ensemble: train/join_networks.py) once per file,
 // decodes its activations at every setting asked for, and prints
 // per setting the mean F-measure (mir_eval's: beats before 5 s dropped,
@@ -16,7 +16,7 @@
 // filtered forward, every beat as announced.
 //
 //   robodance_bench_learned_levels [--model FILE] [--causal] [--weights 0,0.05] [--lambdas 16,24]
-//                                  [--regions 0,3] [--level-rules] DIR...
+//                                  [--regions 0,3] [--transitions 100,200] [--level-rules] DIR...
 //
 // DIR holds NAME.{wav,flac,ogg,mp3} with NAME.beats (the corpora of
 // ../shared/corpus and train/render_midi.py's renders). The weights are
@@ -99,8 +99,7 @@ beat::Beats with_level_rules(const beat::Beats& b, const beat::Activations& act,
 int main(int argc, char** argv) {
   std::string model;
   std::vector<double> weights = {0.0, 0.02, 0.05, 0.1, 0.2};
-  std::vector<double> lambdas = {beat::BeatDbnConfig{}.observation_lambda};
-  std::vector<double> regions = {beat::BeatDbnConfig{}.beat_region_frames};
+  std::vector<double> lambdas, regions, transitions;  // empty: the decoder's own default
   std::vector<fs::path> dirs;
   bool level_rules = false, causal = false;
   for (int i = 1; i < argc; ++i) {
@@ -118,6 +117,8 @@ int main(int argc, char** argv) {
       list(lambdas);
     } else if (a == "--regions" && i + 1 < argc) {
       list(regions);
+    } else if (a == "--transitions" && i + 1 < argc) {
+      list(transitions);
     } else if (a == "--causal") {
       causal = true;
     } else if (a == "--level-rules") {
@@ -128,25 +129,31 @@ int main(int argc, char** argv) {
   }
   if (dirs.empty() || (causal && level_rules)) {
     std::cerr << "usage: robodance_bench_learned_levels [--model FILE] [--causal] [--weights W,W,...] "
-                 "[--lambdas L,L,...] [--regions R,R,...] [--level-rules (not with --causal)] DIR...\n";
+                 "[--lambdas L,L,...] [--regions R,R,...] [--transitions T,T,...] [--level-rules (not with --causal)] DIR...\n";
     return 2;
   }
+  // The offline decoder's defaults, or the live tracker's (its filter's beat region differs).
+  const beat::BeatDbnConfig base = causal ? beat::LearnedTrackerConfig{}.dbn : beat::LearnedConfig{}.dbn;
+  if (lambdas.empty()) lambdas = {double(base.observation_lambda)};
+  if (regions.empty()) regions = {double(base.beat_region_frames)};
+  if (transitions.empty()) transitions = {base.transition_lambda};
   try {
     const auto net = !model.empty() ? beat::BeatNetwork::load(model)
                      : causal       ? beat::BeatNetwork::load_default_causal()
                                     : beat::BeatNetwork::load_default();
     if (!net->has_tempo_head()) std::cerr << "note: this network has no tempo head; every weight decodes alike\n";
     struct Setting {
-      double weight, lambda, region;
+      double weight, lambda, region, transition;
       bool rules;
     };
     std::vector<Setting> settings;
-    for (double r : regions)
-      for (double l : lambdas)
-        for (double w : weights) {
-          settings.push_back({w, l, r, false});
-          if (level_rules) settings.push_back({w, l, r, true});
-        }
+    for (double t : transitions)
+      for (double r : regions)
+        for (double l : lambdas)
+          for (double w : weights) {
+            settings.push_back({w, l, r, t, false});
+            if (level_rules) settings.push_back({w, l, r, t, true});
+          }
     const beat::MultifeatureConfig mc;
     struct Row {
       double f = 0, down_f = 0;
@@ -196,9 +203,11 @@ int main(int argc, char** argv) {
         // A --level-rules row follows its plain row and starts from the same decode.
         for (std::size_t w = 0; w < settings.size(); w += level_rules ? 2 : 1) {
           beat::LearnedConfig cfg;
+          cfg.dbn = base;
           cfg.dbn.tempo_head_weight = settings[w].weight;
           cfg.dbn.observation_lambda = int(settings[w].lambda);
           cfg.dbn.beat_region_frames = int(settings[w].region);
+          cfg.dbn.transition_lambda = settings[w].transition;
           beat::LearnedTrackerConfig live;
           live.dbn = cfg.dbn;
           const beat::Beats b = causal ? beat::track_learned_causal(samples, net, live)
@@ -210,12 +219,13 @@ int main(int argc, char** argv) {
         std::fflush(stdout);
       }
     }
-    std::printf("\n| decoding | networks | observation_lambda | beat_region_frames | tempo_head_weight | level rules | "
-                "files | mean F | double | half | other level | downbeat F (files) |\n"
-                "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("\n| decoding | networks | observation_lambda | beat_region_frames | transition_lambda | "
+                "tempo_head_weight | level rules | files | mean F | double | half | other level | downbeat F (files) |\n"
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (std::size_t w = 0; w < settings.size(); ++w)
-      std::printf("| %s | %zu | %g | %g | %g | %s | %d | %.3f | %d | %d | %d | %.3f (%d) |\n",
+      std::printf("| %s | %zu | %g | %g | %g | %g | %s | %d | %.3f | %d | %d | %d | %.3f (%d) |\n",
                   causal ? "causal" : "offline", net->members(), settings[w].lambda, settings[w].region,
+                  settings[w].transition,
                   settings[w].weight, settings[w].rules ? "yes" : "no", files, files ? rows[w].f / files : 0.0,
                   rows[w].dbl, rows[w].half, rows[w].other,
                   rows[w].down_files ? rows[w].down_f / rows[w].down_files : 0.0, rows[w].down_files);

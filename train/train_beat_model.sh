@@ -13,8 +13,8 @@
 # two 6-block networks (+-0.64 s; README "How far the offline network
 # looks"), training seeds 1 and 2, 42 min each, joined by
 # train/join_networks.py; the causal one has 10 blocks, training seed 4,
-# 34 min (README "Other causal networks": the best of four seeds on the
-# development sets).
+# 34 min (README "Causal networks": the best of three seeds on this render,
+# by the development sets).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 midi=${1:-../shared/corpus/midi}

@@ -287,9 +287,10 @@ class BeatDbnFilter {
 /// The causal learned tracker's parameters.
 struct LearnedTrackerConfig {
   /// The offline decoder's settings but a beat region of 1/20 of the period:
-  /// on the development sets the filter's best (README, "The live filter's
-  /// beat region"), and the width at which the causal network's broad
-  /// peaks on a kick-snare pattern stop pulling the filter to half tempo.
+  /// on the development sets as good as any lambda tried for the causal
+  /// network (README, "The live filter's beat region"), and narrow enough
+  /// that its broad peaks on a kick-snare pattern no longer pull the filter
+  /// to half tempo.
   BeatDbnConfig dbn = {.observation_lambda = 20};
   /// A beat is announced once, when the filtered state says it is due within
   /// this much of the audio heard so far, so a listener can act on it before

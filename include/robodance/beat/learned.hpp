@@ -288,9 +288,10 @@ class BeatDbnFilter {
 struct LearnedTrackerConfig {
   /// The offline decoder's settings but a beat region of 1/20 of the period:
   /// on the development sets as good as any lambda tried for the causal
-  /// network (README, "The live filter's beat region"), and narrow enough
-  /// that its broad peaks on a kick-snare pattern no longer pull the filter
-  /// to half tempo.
+  /// network (README, "The live filter's beat region"); and with the regions
+  /// rounded up to whole frames, 64 BPM's is then less than twice 128 BPM's
+  /// (5 frames against 3; 4 against 2 at 1/24), so the network's broad peaks
+  /// on a kick-snare pattern no longer pull the filter to half tempo.
   BeatDbnConfig dbn = {.observation_lambda = 20};
   /// A beat is announced once, when the filtered state says it is due within
   /// this much of the audio heard so far, so a listener can act on it before

@@ -2,8 +2,9 @@
 // depends on the beat DBN's settings (tempo-head weight, observation lambda,
 // beat region width, transition lambda).
 // Runs the network (or ensemble: train/join_networks.py) once per file,
-// decodes its activations at every setting asked for, and prints
-// per setting the mean F-measure (mir_eval's: beats before 5 s dropped,
+// decodes its activations at every setting asked for, and prints per
+// folder (a development set each), and for all of them together, and per
+// setting the mean F-measure (mir_eval's: beats before 5 s dropped,
 // +-70 ms), how many files came out at double, half or another level
 // (median beat interval against the annotation's, 8 % tolerance), and the
 // downbeats' mean F-measure over the files that have NAME.downbeats.
@@ -157,11 +158,12 @@ int main(int argc, char** argv) {
     const beat::MultifeatureConfig mc;
     struct Row {
       double f = 0, down_f = 0;
-      int dbl = 0, half = 0, other = 0, down_files = 0;
+      int files = 0, dbl = 0, half = 0, other = 0, down_files = 0;
     };
-    std::vector<Row> rows(settings.size());
-    int files = 0;
-    for (const auto& dir : dirs) {
+    // Per folder (a development set each), then all of them together.
+    std::vector<std::vector<Row>> rows(dirs.size() + 1, std::vector<Row>(settings.size()));
+    for (std::size_t d = 0; d < dirs.size(); ++d) {
+      const fs::path& dir = dirs[d];
       std::vector<fs::path> audio;
       for (const auto& e : fs::directory_iterator(dir)) {
         const auto ext = e.path().extension().string();
@@ -188,16 +190,21 @@ int main(int argc, char** argv) {
           onset = o.features();
           odf = beat::onset_function(onset, mc);
         }
-        ++files;
         std::printf("%-40s", path.filename().string().c_str());
-        auto score = [&](Row& row, const beat::Beats& b) {
+        auto score = [&](std::size_t setting, const beat::Beats& b) {
           const double f = f_measure(ref, b.times_s), ratio = median_interval(b.times_s) / ref_iv;
-          row.f += f;
-          if (!causal && !ref_down.empty()) row.down_f += f_measure(ref_down, b.downbeats_s), ++row.down_files;
+          const bool down = !causal && !ref_down.empty();
+          const double down_f = down ? f_measure(ref_down, b.downbeats_s) : 0.0;
           const char* level = "";
-          if (std::abs(ratio - 0.5) < 0.04) ++row.dbl, level = "x2";
-          else if (std::abs(ratio - 2.0) < 0.16) ++row.half, level = "/2";
-          else if (std::abs(ratio - 1.0) > 0.08) ++row.other, level = "?";
+          int Row::*count = nullptr;
+          if (std::abs(ratio - 0.5) < 0.04) count = &Row::dbl, level = "x2";
+          else if (std::abs(ratio - 2.0) < 0.16) count = &Row::half, level = "/2";
+          else if (std::abs(ratio - 1.0) > 0.08) count = &Row::other, level = "?";
+          for (Row* row : {&rows[d][setting], &rows[dirs.size()][setting]}) {
+            row->f += f, ++row->files;
+            if (down) row->down_f += down_f, ++row->down_files;
+            if (count) ++(row->*count);
+          }
           std::printf(" %5.3f%-2s", f, level);
         };
         // A --level-rules row follows its plain row and starts from the same decode.
@@ -212,23 +219,30 @@ int main(int argc, char** argv) {
           live.dbn = cfg.dbn;
           const beat::Beats b = causal ? beat::track_learned_causal(samples, net, live)
                                        : beat::beats_from_activations(act, dur, cfg);
-          score(rows[w], b);
-          if (level_rules) score(rows[w + 1], with_level_rules(b, act, dur, cfg, onset, odf, mc));
+          score(w, b);
+          if (level_rules) score(w + 1, with_level_rules(b, act, dur, cfg, onset, odf, mc));
         }
         std::printf("\n");
         std::fflush(stdout);
       }
     }
-    std::printf("\n| decoding | networks | observation_lambda | beat_region_frames | transition_lambda | "
+    std::printf("\n| set | decoding | networks | observation_lambda | beat_region_frames | transition_lambda | "
                 "tempo_head_weight | level rules | files | mean F | double | half | other level | downbeat F (files) |\n"
-                "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-    for (std::size_t w = 0; w < settings.size(); ++w)
-      std::printf("| %s | %zu | %g | %g | %g | %g | %s | %d | %.3f | %d | %d | %d | %.3f (%d) |\n",
-                  causal ? "causal" : "offline", net->members(), settings[w].lambda, settings[w].region,
-                  settings[w].transition,
-                  settings[w].weight, settings[w].rules ? "yes" : "no", files, files ? rows[w].f / files : 0.0,
-                  rows[w].dbl, rows[w].half, rows[w].other,
-                  rows[w].down_files ? rows[w].down_f / rows[w].down_files : 0.0, rows[w].down_files);
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for (std::size_t d = 0; d < rows.size(); ++d) {
+      if (d == dirs.size() && dirs.size() == 1) break;  // "all" would repeat the one folder
+      fs::path dir = d < dirs.size() ? dirs[d] : fs::path("all");
+      if (dir.filename().empty()) dir = dir.parent_path();  // "valid/"
+      const std::string set = dir.filename().string();
+      for (std::size_t w = 0; w < settings.size(); ++w) {
+        const Row& r = rows[d][w];
+        std::printf("| %s | %s | %zu | %g | %g | %g | %g | %s | %d | %.3f | %d | %d | %d | %.3f (%d) |\n", set.c_str(),
+                    causal ? "causal" : "offline", net->members(), settings[w].lambda, settings[w].region,
+                    settings[w].transition, settings[w].weight, settings[w].rules ? "yes" : "no", r.files,
+                    r.files ? r.f / r.files : 0.0, r.dbl, r.half, r.other,
+                    r.down_files ? r.down_f / r.down_files : 0.0, r.down_files);
+      }
+    }
   } catch (const std::exception& e) {
     std::cerr << "robodance_bench_learned_levels: " << e.what() << "\n";
     return 1;

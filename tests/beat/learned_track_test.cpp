@@ -26,6 +26,18 @@ std::vector<double> read_beats(const std::string& path) {
 
 std::string fixture(const std::string& name) { return std::string(ROBODANCE_SOURCE_DIR) + "/tests/fixtures/" + name; }
 
+Beats track_fixture(const std::string& name, const BeatNetwork& net) {
+  audio::MonoStream stream(fixture(name + ".ogg"));
+  return track_learned(stream, net);
+}
+
+// How many of `ref` have a time of `est` within 70 ms (mir_eval's window).
+std::size_t found(const std::vector<double>& ref, const std::vector<double>& est) {
+  return std::size_t(std::count_if(ref.begin(), ref.end(), [&](double r) {
+    return std::any_of(est.begin(), est.end(), [&](double t) { return std::abs(t - r) <= 0.07; });
+  }));
+}
+
 TEST(LearnedModel, TheShippedNetworksLoadAndSayWhatTheyAre) {
   const auto net = BeatNetwork::load_default();
   EXPECT_FALSE(net->causal());
@@ -51,10 +63,7 @@ INSTANTIATE_TEST_SUITE_P(Tempi, LearnedDrums, ::testing::Values(80.0, 100.0, 120
 
 TEST(LearnedModel, RenderedMidiClipsItNeverTrainedOn) {
   const auto net = BeatNetwork::load_default();
-  auto track = [&](const std::string& name) {
-    audio::MonoStream stream(fixture(name + ".ogg"));
-    return track_learned(stream, *net);
-  };
+  auto track = [&](const std::string& name) { return track_fixture(name, *net); };
   // A real drummer (funk, 108 BPM): the annotated beats.
   const auto drums = read_beats(fixture("groove_funk_108.beats"));
   ASSERT_GT(drums.size(), 20u);
@@ -64,20 +73,14 @@ TEST(LearnedModel, RenderedMidiClipsItNeverTrainedOn) {
   // point, README). Every annotated beat is found, at that level or double.
   const auto piano = read_beats(fixture("pop909_880_piano.beats"));
   const Beats b = track("pop909_880_piano");
-  std::size_t found = 0;
-  for (double r : piano)
-    found += std::any_of(b.times_s.begin(), b.times_s.end(), [&](double t) { return std::abs(t - r) <= 0.07; });
-  EXPECT_GE(double(found) / double(piano.size()), 0.9);
+  EXPECT_GE(double(found(piano, b.times_s)) / double(piano.size()), 0.9);
   const double ref_bpm = 60.0 * double(piano.size() - 1) / (piano.back() - piano.front());
   EXPECT_TRUE(std::abs(b.bpm - ref_bpm) < 0.04 * ref_bpm || std::abs(b.bpm - 2 * ref_bpm) < 0.08 * ref_bpm) << b.bpm;
 }
 
 TEST(LearnedModel, DownbeatsOfRenderedMidiClips) {
   const auto net = BeatNetwork::load_default();
-  auto track = [&](const std::string& name) {
-    audio::MonoStream stream(fixture(name + ".ogg"));
-    return track_learned(stream, *net);
-  };
+  auto track = [&](const std::string& name) { return track_fixture(name, *net); };
   // The drummer's bars (the MIDI's own, 4/4): every one, and nothing else.
   const Beats drums = track("groove_funk_108");
   EXPECT_EQ(drums.meter, 4);
@@ -87,10 +90,7 @@ TEST(LearnedModel, DownbeatsOfRenderedMidiClips) {
   const auto bars = read_beats(fixture("pop909_880_piano.downbeats"));
   ASSERT_GE(bars.size(), 4u);
   const Beats piano = track("pop909_880_piano");
-  std::size_t found = 0;
-  for (double r : bars)
-    found += std::any_of(piano.downbeats_s.begin(), piano.downbeats_s.end(), [&](double t) { return std::abs(t - r) <= 0.07; });
-  EXPECT_EQ(found, bars.size());
+  EXPECT_EQ(found(bars, piano.downbeats_s), bars.size());
   EXPECT_LE(piano.downbeats_s.size(), 2 * bars.size() + 2);
 }
 

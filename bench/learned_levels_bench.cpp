@@ -99,8 +99,7 @@ beat::Beats with_level_rules(const beat::Beats& b, const beat::Activations& act,
 
 int main(int argc, char** argv) {
   std::string model;
-  std::vector<double> weights = {0.0, 0.02, 0.05, 0.1, 0.2};
-  std::vector<double> lambdas, regions, transitions;  // empty: the decoder's own default
+  std::vector<double> weights, lambdas, regions, transitions;  // empty: the decoder's own default
   std::vector<fs::path> dirs;
   bool level_rules = false, causal = false;
   for (int i = 1; i < argc; ++i) {
@@ -135,6 +134,9 @@ int main(int argc, char** argv) {
   }
   // The offline decoder's defaults, or the live tracker's (its filter's beat region differs).
   const beat::BeatDbnConfig base = causal ? beat::LearnedTrackerConfig{}.dbn : beat::LearnedConfig{}.dbn;
+  // The live filter reads no tempo head: one weight, not the offline sweep's
+  // five identical (and each a whole causal run) decodes.
+  if (weights.empty()) weights = causal ? std::vector<double>{0.0} : std::vector<double>{0.0, 0.02, 0.05, 0.1, 0.2};
   if (lambdas.empty()) lambdas = {double(base.observation_lambda)};
   if (regions.empty()) regions = {double(base.beat_region_frames)};
   if (transitions.empty()) transitions = {base.transition_lambda};

@@ -54,11 +54,7 @@ std::vector<double> after(const std::vector<double>& t, double from_s, double to
 // Share of estimated beats that fall on a reference beat.
 double precision(const std::vector<double>& reference, const std::vector<double>& estimate) {
   if (estimate.empty()) return 0.0;
-  int hits = 0;
-  for (double e : estimate)
-    if (std::any_of(reference.begin(), reference.end(), [&](double r) { return std::abs(r - e) <= kTolerance_s; }))
-      ++hits;
-  return double(hits) / estimate.size();
+  return double(test::count_near(estimate, reference, kTolerance_s)) / double(estimate.size());
 }
 
 class ClickTrack : public ::testing::TestWithParam<double> {};

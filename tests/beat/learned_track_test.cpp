@@ -31,13 +31,6 @@ Beats track_fixture(const std::string& name, const BeatNetwork& net) {
   return track_learned(stream, net);
 }
 
-// How many of `ref` have a time of `est` within 70 ms (mir_eval's window).
-std::size_t found(const std::vector<double>& ref, const std::vector<double>& est) {
-  return std::size_t(std::count_if(ref.begin(), ref.end(), [&](double r) {
-    return std::any_of(est.begin(), est.end(), [&](double t) { return std::abs(t - r) <= 0.07; });
-  }));
-}
-
 TEST(LearnedModel, TheShippedNetworksLoadAndSayWhatTheyAre) {
   const auto net = BeatNetwork::load_default();
   EXPECT_FALSE(net->causal());
@@ -63,34 +56,32 @@ INSTANTIATE_TEST_SUITE_P(Tempi, LearnedDrums, ::testing::Values(80.0, 100.0, 120
 
 TEST(LearnedModel, RenderedMidiClipsItNeverTrainedOn) {
   const auto net = BeatNetwork::load_default();
-  auto track = [&](const std::string& name) { return track_fixture(name, *net); };
   // A real drummer (funk, 108 BPM): the annotated beats.
   const auto drums = read_beats(fixture("groove_funk_108.beats"));
   ASSERT_GT(drums.size(), 20u);
-  EXPECT_GE(test::beat_f_measure(drums, track("groove_funk_108").times_s), 0.9);
+  EXPECT_GE(test::beat_f_measure(drums, track_fixture("groove_funk_108", *net).times_s), 0.9);
   // A pianist at 66 BPM playing eighths: the network hears the eighths as
   // beats (every method here does: the metrical level is the known weak
   // point, README). Every annotated beat is found, at that level or double.
   const auto piano = read_beats(fixture("pop909_880_piano.beats"));
-  const Beats b = track("pop909_880_piano");
-  EXPECT_GE(double(found(piano, b.times_s)) / double(piano.size()), 0.9);
+  const Beats b = track_fixture("pop909_880_piano", *net);
+  EXPECT_GE(double(test::count_near(piano, b.times_s)) / double(piano.size()), 0.9);
   const double ref_bpm = 60.0 * double(piano.size() - 1) / (piano.back() - piano.front());
   EXPECT_TRUE(std::abs(b.bpm - ref_bpm) < 0.04 * ref_bpm || std::abs(b.bpm - 2 * ref_bpm) < 0.08 * ref_bpm) << b.bpm;
 }
 
 TEST(LearnedModel, DownbeatsOfRenderedMidiClips) {
   const auto net = BeatNetwork::load_default();
-  auto track = [&](const std::string& name) { return track_fixture(name, *net); };
   // The drummer's bars (the MIDI's own, 4/4): every one, and nothing else.
-  const Beats drums = track("groove_funk_108");
+  const Beats drums = track_fixture("groove_funk_108", *net);
   EXPECT_EQ(drums.meter, 4);
   EXPECT_GE(test::beat_f_measure(read_beats(fixture("groove_funk_108.downbeats")), drums.downbeats_s), 0.9);
   // The pianist's bars, heard at double tempo as its beats are (above): every
   // bar start is a downbeat, with the half-bars between them.
   const auto bars = read_beats(fixture("pop909_880_piano.downbeats"));
   ASSERT_GE(bars.size(), 4u);
-  const Beats piano = track("pop909_880_piano");
-  EXPECT_EQ(found(bars, piano.downbeats_s), bars.size());
+  const Beats piano = track_fixture("pop909_880_piano", *net);
+  EXPECT_EQ(test::count_near(bars, piano.downbeats_s), bars.size());
   EXPECT_LE(piano.downbeats_s.size(), 2 * bars.size() + 2);
 }
 

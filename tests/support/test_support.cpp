@@ -2,6 +2,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -119,6 +120,12 @@ double beat_f_measure(const std::vector<double>& reference, const std::vector<do
   }
   const double p = double(hits) / estimate.size(), rcl = double(hits) / reference.size();
   return (p + rcl) > 0 ? 2 * p * rcl / (p + rcl) : 0.0;
+}
+
+std::size_t count_near(const std::vector<double>& points, const std::vector<double>& targets, double tol_s) {
+  return std::size_t(std::count_if(points.begin(), points.end(), [&](double p) {
+    return std::any_of(targets.begin(), targets.end(), [&](double t) { return std::abs(t - p) <= tol_s; });
+  }));
 }
 
 CommandResult run_command(const std::string& cmd) {

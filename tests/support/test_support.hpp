@@ -51,9 +51,12 @@ std::vector<float> drum_pattern(double bpm, double duration_s, int sample_rate =
 /// The known beat times of the signals above.
 std::vector<double> beat_grid(double bpm, double duration_s, double first_beat_s = 0.5);
 
-/// Fraction of `reference` beats matched by an estimate within +-tol_s, and
-/// the F-measure of mir_eval (precision/recall with one match per beat).
+/// The F-measure of mir_eval (precision/recall with one match per beat,
+/// within +-tol_s).
 double beat_f_measure(const std::vector<double>& reference, const std::vector<double>& estimate, double tol_s = 0.07);
+/// How many of `points` lie within +-tol_s of some time in `targets` (a
+/// target may serve several points, unlike the F-measure's matching).
+std::size_t count_near(const std::vector<double>& points, const std::vector<double>& targets, double tol_s = 0.07);
 
 /// Runs a shell command, returns exit status and captures stdout/stderr.
 struct CommandResult {

@@ -8,6 +8,10 @@
 // +-70 ms), how many files came out at double, half or another level
 // (median beat interval against the annotation's, 8 % tolerance), and the
 // downbeats' mean F-measure over the files that have NAME.downbeats.
+// Offline it also prints how strongly the network marks the off-beats (the
+// midpoints between annotated beats, where a pulse at twice the tempo puts
+// its extra beats) against the beats: the mean over the files of the ratio of
+// the beat activation's mean peak (+-1 frame) at each.
 // --level-rules adds, per setting, a row where the multifeature method's
 // metrical-level rules (src/beat/multifeature/level.cpp, tuned on the synth
 // corpus) may halve or double the DBN's level: the DBN decodes again with its
@@ -70,6 +74,22 @@ double f_measure(std::vector<double> ref, std::vector<double> est) {
   }
   const double p = double(hits) / double(est.size()), r = double(hits) / double(ref.size());
   return p + r > 0 ? 2 * p * r / (p + r) : 0.0;
+}
+
+// Mean activation peak (+-1 frame) at the off-beats over that at the beats.
+double offbeat_ratio(const beat::Activations& act, const std::vector<double>& ref) {
+  auto peak = [&](double t) {
+    const long k = std::lround((t - act.frame_offset_s) * act.frame_rate_hz);
+    float m = 0.0f;
+    for (long j = std::max(k - 1, 0L); j <= k + 1 && j < long(act.frames()); ++j) m = std::max(m, act.beat[std::size_t(j)]);
+    return double(m);
+  };
+  double on = 0.0, off = 0.0;
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    on += peak(ref[i]);
+    if (i + 1 < ref.size()) off += peak(0.5 * (ref[i] + ref[i + 1]));
+  }
+  return ref.size() < 2 || on <= 0.0 ? 0.0 : (off / double(ref.size() - 1)) / (on / double(ref.size()));
 }
 
 double median_interval(const std::vector<double>& b) {
@@ -164,6 +184,7 @@ int main(int argc, char** argv) {
     };
     // Per folder (a development set each), then all of them together.
     std::vector<std::vector<Row>> rows(dirs.size() + 1, std::vector<Row>(settings.size()));
+    std::vector<double> offbeat(dirs.size() + 1, 0.0);  // sums of offbeat_ratio(), offline only
     for (std::size_t d = 0; d < dirs.size(); ++d) {
       const fs::path& dir = dirs[d];
       std::vector<fs::path> audio;
@@ -193,6 +214,11 @@ int main(int argc, char** argv) {
           odf = beat::onset_function(onset, mc);
         }
         std::printf("%-40s", path.filename().string().c_str());
+        if (!causal) {
+          const double r = offbeat_ratio(act, ref);
+          offbeat[d] += r, offbeat[dirs.size()] += r;
+          std::printf(" off/beat %.2f", r);
+        }
         auto score = [&](std::size_t setting, const beat::Beats& b) {
           const double f = f_measure(ref, b.times_s), ratio = median_interval(b.times_s) / ref_iv;
           const bool down = !causal && !ref_down.empty();
@@ -229,8 +255,9 @@ int main(int argc, char** argv) {
       }
     }
     std::printf("\n| set | decoding | networks | observation_lambda | beat_region_frames | transition_lambda | "
-                "tempo_head_weight | level rules | files | mean F | double | half | other level | downbeat F (files) |\n"
-                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+                "tempo_head_weight | level rules | files | mean F | double | half | other level | downbeat F (files) | "
+                "off-beat / beat activation |\n"
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (std::size_t d = 0; d < rows.size(); ++d) {
       if (d == dirs.size() && dirs.size() == 1) break;  // "all" would repeat the one folder
       fs::path dir = d < dirs.size() ? dirs[d] : fs::path("all");
@@ -238,11 +265,13 @@ int main(int argc, char** argv) {
       const std::string set = dir.filename().string();
       for (std::size_t w = 0; w < settings.size(); ++w) {
         const Row& r = rows[d][w];
-        std::printf("| %s | %s | %zu | %g | %g | %g | %g | %s | %d | %.3f | %d | %d | %d | %.3f (%d) |\n", set.c_str(),
+        char ratio[16] = "";
+        if (!causal && r.files) std::snprintf(ratio, sizeof ratio, "%.3f", offbeat[d] / r.files);
+        std::printf("| %s | %s | %zu | %g | %g | %g | %g | %s | %d | %.3f | %d | %d | %d | %.3f (%d) | %s |\n", set.c_str(),
                     causal ? "causal" : "offline", net->members(), settings[w].lambda, settings[w].region,
                     settings[w].transition, settings[w].weight, settings[w].rules ? "yes" : "no", r.files,
                     r.files ? r.f / r.files : 0.0, r.dbl, r.half, r.other,
-                    r.down_files ? r.down_f / r.down_files : 0.0, r.down_files);
+                    r.down_files ? r.down_f / r.down_files : 0.0, r.down_files, ratio);
       }
     }
   } catch (const std::exception& e) {

@@ -87,6 +87,14 @@ def load_split(folder):
     return items
 
 
+def offbeat_frames(beat_frames, frames):
+    """The frames within one of each midpoint between two beats: where a
+    pulse at twice the tempo (eighth notes) would put a beat."""
+    mid = np.rint(0.5 * (beat_frames[:-1] + beat_frames[1:])).astype(np.int64)
+    k = np.concatenate([mid - 1, mid, mid + 1])
+    return k[(k >= 0) & (k < frames)]
+
+
 class Block(nn.Module):
     def __init__(self, c, k, d):
         super().__init__()
@@ -181,8 +189,9 @@ def load_rdnn(model, path):
     return arrays["input_mean"].astype(np.float32), arrays["input_std"].astype(np.float32)
 
 
-def batches(items, seg, batch, rng):
-    """Random segments, each file weighted by its length."""
+def batches(items, seg, batch, rng, offbeat_weight=1.0):
+    """Random segments, each file weighted by its length. The mask's beat
+    row is offbeat_weight at the off-beats, 1 elsewhere in the audio."""
     lengths = np.array([len(it[1]) for it in items], dtype=np.float64)
     p = lengths / lengths.sum()
     n = int(lengths.sum() // seg // batch) + 1
@@ -199,7 +208,11 @@ def batches(items, seg, batch, rng):
             yds.append(np.pad(yd[s:e], (0, pad)))
             m = np.zeros(seg, dtype=np.float32)
             m[: e - s] = 1.0
-            ms.append(np.stack([m, m * has_down]))
+            wb = m.copy()
+            if offbeat_weight != 1.0:
+                k = offbeat_frames(beat_frames, T) - s
+                wb[k[(k >= 0) & (k < e - s)]] = offbeat_weight
+            ms.append(np.stack([wb, m * has_down]))
             yts.append(tempo_target(beat_frames, s, e))
         yield (np.stack(xs), np.stack(ybs), np.stack(yds), np.stack(ms), np.stack(yts))
 
@@ -225,7 +238,7 @@ def tempo_target(beat_frames, s, e):
 def loss_of(model, x, yb, yd, m, yt, mean_t, std_t, tempo_weight=0.0, stats=None):
     x = (torch.from_numpy(x) - mean_t) / std_t
     m = torch.from_numpy(m)
-    logits, tempo = model(x.transpose(1, 2), m[:, 0])
+    logits, tempo = model(x.transpose(1, 2), (m[:, 0] > 0).float())
     y = torch.stack([torch.from_numpy(yb), torch.from_numpy(yd)], 1)
     l = F.binary_cross_entropy_with_logits(logits, y, reduction="none") * m
     loss = l.sum() / m.sum().clamp(min=1)
@@ -266,6 +279,8 @@ def main():
     ap.add_argument("--tempo", type=int, default=0, metavar="HIDDEN",
                     help="add the tempo head with this many hidden channels (0: none)")
     ap.add_argument("--tempo-weight", type=float, default=0.2, help="the tempo loss's weight against the beat loss")
+    ap.add_argument("--offbeat-weight", type=float, default=1.0,
+                    help="weight of the beat loss at the off-beats (midpoints between beats) against 1 elsewhere")
     ap.add_argument("--init", help="start from this .rdnn's weights")
     ap.add_argument("--freeze", action="store_true", help="with --init: train the tempo head only")
     ap.add_argument("--threads", type=int, default=1, help="torch threads (the two networks train side by side)")
@@ -313,7 +328,7 @@ def main():
         tl, tn = 0.0, 0
         if args.freeze:
             model.eval()  # the frozen part without dropout, as it runs in the library
-        for x, yb, yd, m, yt in batches(train, args.segment, args.batch, rng):
+        for x, yb, yd, m, yt in batches(train, args.segment, args.batch, rng, args.offbeat_weight):
             opt.zero_grad()
             l = loss_of(model, x, yb, yd, m, yt, mean_t, std_t, args.tempo_weight)
             l.backward()

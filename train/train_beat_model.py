@@ -321,6 +321,8 @@ def main():
     opt = torch.optim.Adam(trained, lr=args.lr)
     sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=0.5, patience=2)
     vrng = np.random.default_rng(12345)
+    # Unweighted whatever --offbeat-weight is: the validation losses of runs
+    # with and without it then measure the same thing.
     vbatches = list(batches(valid, args.segment * 2, 4, vrng))[:40]
     best, start = math.inf, time.time()
     for epoch in range(args.epochs):

@@ -21,11 +21,7 @@ namespace rt = robodance::test::ros;
 
 constexpr double kMove_s = 4 * 60.0 / 160.0;  // 4 beats at 160 BPM
 
-class RosClock : public rt::WithMaster {
- protected:
-  const Model model_ = baxter();
-  const PoseSet poses_ = baxter_poses();
-};
+using RosClock = rt::WithBaxter;
 
 // A "track" clock 3 s ahead of go_to()'s end: the moves run on it, stamped
 // on its grid; when it falls 0.4 s behind (a sound card drifting, much
@@ -34,14 +30,13 @@ TEST_F(RosClock, MovesRunOnTheClockGivenAndFollowItsJumps) {
   rt::SimChild robot("/clock");
   ASSERT_TRUE(robot.running());
   RosBackend backend(model_, rt::backend_config("/clock"));
-  const JointVector home = rt::pose(poses_, "home").q;
-  backend.go_to(home);
+  backend.go_to(home_);
   const auto t0 = std::chrono::steady_clock::now();
   double offset_s = 3.0;
   backend.set_clock([&] { return offset_s + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); });
   EXPECT_NEAR(backend.clock_s(), 3.0, 0.05);
 
-  const auto targets = rt::dance(model_, poses_, home, 4, kMove_s - backend.settle_s());
+  const auto targets = rt::dance(model_, poses_, home_, 4, kMove_s - backend.settle_s());
   ASSERT_EQ(targets.size(), 4u);
   const double first = 3.5;
   for (std::size_t k = 0; k < targets.size(); ++k) {
@@ -78,15 +73,14 @@ TEST_F(RosClock, AClockThatStandsStillIsAFault) {
   rt::SimChild robot("/stall");
   ASSERT_TRUE(robot.running());
   RosBackend backend(model_, rt::backend_config("/stall"));
-  const JointVector home = rt::pose(poses_, "home").q;
-  backend.go_to(home);
+  backend.go_to(home_);
   backend.set_clock([] { return 10.0; });
-  const auto targets = rt::dance(model_, poses_, home, 1, kMove_s - backend.settle_s());
+  const auto targets = rt::dance(model_, poses_, home_, 1, kMove_s - backend.settle_s());
   ASSERT_EQ(targets.size(), 1u);
   const auto t0 = std::chrono::steady_clock::now();
   std::string error;
   try {
-    backend.execute(make_move_command(model_, home, targets[0], 10.5, kMove_s));
+    backend.execute(make_move_command(model_, home_, targets[0], 10.5, kMove_s));
   } catch (const Error& e) {
     error = e.what();
   }

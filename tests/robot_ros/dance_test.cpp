@@ -23,11 +23,7 @@ constexpr double kBeat_s = 60.0 / 160.0;  // 160 BPM
 constexpr double kMove_s = 4 * kBeat_s;   // a move lasts 4 beats (paper, section 5)
 constexpr double kFirstBeat_s = 0.5;
 
-class RosDance : public rt::WithMaster {
- protected:
-  const Model model_ = baxter();
-  const PoseSet poses_ = baxter_poses();
-};
+using RosDance = rt::WithBaxter;
 
 // A dance of 8 moves on the beat: every goal succeeds, the joint states are
 // at each pose when the move hands over, and the robot starts each move
@@ -36,11 +32,10 @@ TEST_F(RosDance, EightMovesOnTheBeat) {
   rt::SimChild robot("/dance");
   ASSERT_TRUE(robot.running());
   RosBackend backend(model_, rt::backend_config("/dance"));
-  const JointVector home = rt::pose(poses_, "home").q;
-  backend.go_to(home);
+  backend.go_to(home_);
   EXPECT_LT(backend.clock_s(), 0.05);  // the clock starts at go_to's end
 
-  const auto targets = rt::dance(model_, poses_, home, 8, kMove_s - backend.settle_s());
+  const auto targets = rt::dance(model_, poses_, home_, 8, kMove_s - backend.settle_s());
   ASSERT_EQ(targets.size(), 8u);
   for (std::size_t k = 0; k < targets.size(); ++k) {
     const double start = kFirstBeat_s + double(k) * kMove_s;
@@ -100,9 +95,8 @@ TEST_F(RosDance, TheCommandLearnsInTheSimulatorThenDancesOnTheRobot) {
 TEST_F(RosDance, RobotKilledMidDanceStopsTheDance) {
   auto robot = std::make_unique<rt::SimChild>("/killed");
   RosBackend backend(model_, rt::backend_config("/killed"));
-  const JointVector home = rt::pose(poses_, "home").q;
-  backend.go_to(home);
-  const auto targets = rt::dance(model_, poses_, home, 4, kMove_s - backend.settle_s());
+  backend.go_to(home_);
+  const auto targets = rt::dance(model_, poses_, home_, 4, kMove_s - backend.settle_s());
   ASSERT_EQ(targets.size(), 4u);
 
   std::chrono::steady_clock::time_point killed;
@@ -133,7 +127,7 @@ TEST_F(RosDance, RobotKilledMidDanceStopsTheDance) {
   const long sent = backend.stats().goals_sent;
   const MoveCommand next = make_move_command(model_, targets[2], targets[3], 20.0, kMove_s);
   EXPECT_THROW(backend.execute(next), Error);
-  EXPECT_THROW(backend.go_to(home), Error);
+  EXPECT_THROW(backend.go_to(home_), Error);
   EXPECT_EQ(backend.stats().goals_sent, sent);
 }
 

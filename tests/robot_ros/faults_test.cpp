@@ -23,57 +23,27 @@ using namespace robodance::robot;
 namespace rt = robodance::test::ros;
 using Clock = std::chrono::steady_clock;
 
-constexpr double kMove_s = 1.5;
-constexpr double kFirstBeat_s = 0.4;
-
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-class RosFaults : public rt::WithMaster {
+class RosFaults : public rt::WithFaultyRobot {
  protected:
   // A robot at home under `ns` and a backend that has brought it home.
   void start(const std::string& ns, RosBackendConfig cfg = {}) {
-    robot_ = std::make_unique<RosSimRobot>(model_, rt::sim_config(ns), home_);
+    make_robot(ns);
     RosBackendConfig c = rt::backend_config(ns);
     c.handle_sigint = cfg.handle_sigint;
-    backend_ = std::make_unique<RosBackend>(model_, c);
-    backend_->go_to(home_);
-    targets_ = rt::dance(model_, poses_, home_, 4, kMove_s - backend_->settle_s());
-    ASSERT_EQ(targets_.size(), 4u);
+    connect(c);
   }
 
-  // Dances the targets until an error; returns it ("" when none) and the move it stopped in.
-  std::string dance(std::size_t& stopped_at) {
-    try {
-      for (stopped_at = 0; stopped_at < targets_.size(); ++stopped_at)
-        backend_->execute(make_move_command(model_, backend_->observe(), targets_[stopped_at],
-                                            kFirstBeat_s + double(stopped_at) * kMove_s, kMove_s));
-    } catch (const Error& e) {
-      return e.what();
-    }
-    return "";
-  }
-
-  // After a fault: no further goal reaches the robot, the arms come to rest
-  // (after braking: the servos are limited in acceleration) and hold.
+  // After a fault: the arms come to rest (after braking: the servos are
+  // limited in acceleration) and hold, and nothing more reaches the robot.
   void expect_stopped_for_good(std::size_t goals_at_fault) {
     std::this_thread::sleep_for(std::chrono::milliseconds(600));
     const JointVector q0 = robot_->q();
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     EXPECT_LT((robot_->q() - q0).cwiseAbs().maxCoeff(), 1e-3) << "the arms kept moving";
-    const MoveCommand next = make_move_command(model_, targets_[2], targets_[3], 30.0, kMove_s);
-    EXPECT_THROW(backend_->execute(next), Error);
-    EXPECT_THROW(backend_->go_to(home_), Error);
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    EXPECT_EQ(robot_->goals().size(), goals_at_fault) << "a goal was sent after the fault";
-    for (const SimGoalRecord& g : robot_->goals()) EXPECT_NE(g.outcome, "ACTIVE") << "a goal was left running";
+    expect_no_goal_after(goals_at_fault);
   }
-
-  const Model model_ = baxter();
-  const PoseSet poses_ = baxter_poses();
-  const JointVector home_ = rt::pose(poses_, "home").q;
-  std::unique_ptr<RosSimRobot> robot_;
-  std::unique_ptr<RosBackend> backend_;
-  std::vector<JointVector> targets_;
 };
 
 TEST_F(RosFaults, SilentJointStatesStopTheDance) {
@@ -85,7 +55,7 @@ TEST_F(RosFaults, SilentJointStatesStopTheDance) {
     robot_->set_publishing(false);
   });
   std::size_t k = 0;
-  const std::string error = dance(k);
+  const std::string error = dance_until_error(k);
   const double took = since(cut);
   injector.join();
   ASSERT_FALSE(error.empty());
@@ -115,7 +85,7 @@ TEST_F(RosFaults, GoalsAreNotSentOnStaleStates) {
     robot_->set_publishing(false);
   });
   std::size_t k = 0;
-  const std::string error = dance(k);
+  const std::string error = dance_until_error(k);
   injector.join();
   EXPECT_EQ(k, 2u);
   EXPECT_NE(error.find("execute: the latest /stale_send/joint_states is 0.3"), std::string::npos) << error;
@@ -139,7 +109,7 @@ TEST_F(RosFaults, PathToleranceAbortStopsTheDance) {
     robot_->jam_joint(joint);
   });
   std::size_t k = 0;
-  const std::string error = dance(k);
+  const std::string error = dance_until_error(k);
   const Clock::time_point caught = Clock::now();
   injector.join();
   ASSERT_FALSE(error.empty());
@@ -176,7 +146,7 @@ TEST_F(RosFaults, CtrlCStopsTheDance) {
   });
   const Clock::time_point began = Clock::now();
   std::size_t k = 0;
-  const std::string error = dance(k);
+  const std::string error = dance_until_error(k);
   injector.join();
   EXPECT_EQ(error, "ros backend: interrupted (SIGINT)");
   EXPECT_EQ(k, 0u);

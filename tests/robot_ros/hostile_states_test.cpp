@@ -31,15 +31,13 @@ using namespace robodance::robot;
 namespace rt = robodance::test::ros;
 using Clock = std::chrono::steady_clock;
 
-constexpr double kMove_s = 1.5;
-constexpr double kFirstBeat_s = 0.4;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 using Corruption = std::function<void(sensor_msgs::JointState&)>;
 
-class RosHostileStates : public rt::WithMaster {
+class RosHostileStates : public rt::WithFaultyRobot {
  protected:
   void TearDown() override {
     quit_ = true;
@@ -48,16 +46,13 @@ class RosHostileStates : public rt::WithMaster {
 
   // The robot under `ns`, its joints published by the test every period_s.
   void start(const std::string& ns, double period_s = 0.01) {
-    robot_ = std::make_unique<RosSimRobot>(model_, rt::sim_config(ns), home_);
+    make_robot(ns);
     robot_->set_publishing(false);
     ros::NodeHandle nh;
     pub_ = nh.advertise<sensor_msgs::JointState>(ns + "/joint_states", 100);
     period_s_ = period_s;
     mirror_ = std::thread([this] { mirror(); });
-    backend_ = std::make_unique<RosBackend>(model_, rt::backend_config(ns));
-    backend_->go_to(home_);
-    targets_ = rt::dance(model_, poses_, home_, 4, kMove_s - backend_->settle_s());
-    ASSERT_EQ(targets_.size(), 4u);
+    connect(rt::backend_config(ns));
   }
 
   void mirror() {
@@ -81,18 +76,6 @@ class RosHostileStates : public rt::WithMaster {
     }
   }
 
-  // Dances the targets until an error; returns it ("" when none) and the move it stopped in.
-  std::string dance(std::size_t& stopped_at) {
-    try {
-      for (stopped_at = 0; stopped_at < targets_.size(); ++stopped_at)
-        backend_->execute(make_move_command(model_, backend_->observe(), targets_[stopped_at],
-                                            kFirstBeat_s + double(stopped_at) * kMove_s, kMove_s));
-    } catch (const Error& e) {
-      return e.what();
-    }
-    return "";
-  }
-
   // Corrupts the published states from the middle of the second move on;
   // expects the dance to stop within well under the silence timeout, with
   // `expected` in the error, no goal sent after, none left running.
@@ -103,7 +86,7 @@ class RosHostileStates : public rt::WithMaster {
     // The backend's clock is 0 now (go_to just returned).
     corrupt_at_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(inject_s));
     std::size_t k = 0;
-    const std::string error = dance(k);
+    const std::string error = dance_until_error(k);
     const double took = since(injected_);
     const std::size_t goals = robot_->goals().size();
     ASSERT_FALSE(error.empty()) << "the dance went on";
@@ -114,18 +97,9 @@ class RosHostileStates : public rt::WithMaster {
     EXPECT_LT(took, 0.2) << error;  // on arrival, not after the 0.5 s timeout
     EXPECT_EQ(goals, 2u * (1 + 2));  // go_to and two moves: no third
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
-    EXPECT_THROW(backend_->execute(make_move_command(model_, targets_[1], targets_[2], 30.0, kMove_s)), Error);
-    EXPECT_THROW(backend_->go_to(home_), Error);
-    EXPECT_EQ(robot_->goals().size(), goals) << "a goal was sent after the fault";
-    for (const SimGoalRecord& g : robot_->goals()) EXPECT_NE(g.outcome, "ACTIVE") << "a goal was left running";
+    expect_no_goal_after(goals);
   }
 
-  const Model model_ = baxter();
-  const PoseSet poses_ = baxter_poses();
-  const JointVector home_ = rt::pose(poses_, "home").q;
-  std::unique_ptr<RosSimRobot> robot_;
-  std::unique_ptr<RosBackend> backend_;
-  std::vector<JointVector> targets_;
   ros::Publisher pub_;
   std::thread mirror_;
   std::atomic<bool> quit_{false};
@@ -200,7 +174,7 @@ TEST_F(RosHostileStates, UnknownNamesOnlyAreSkippedAndTheirSilenceNamed) {
   corrupt_at_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                    std::chrono::duration<double>(kFirstBeat_s + 1.4 * kMove_s));
   std::size_t k = 0;
-  const std::string error = dance(k);
+  const std::string error = dance_until_error(k);
   const double took = since(injected_);
   EXPECT_EQ(k, 1u);
   EXPECT_NE(error.find("/unknown/joint_states: no state naming the arm joints for 0.5"), std::string::npos) << error;
@@ -248,7 +222,7 @@ TEST_F(RosHostileStates, ASecondPublisherOfTheArmJointsStopsTheRobot) {
   EXPECT_NE(fault.find("/other/robodance_sim_robot"), std::string::npos) << fault;
   EXPECT_NE(fault.find("(two robots on one topic?)"), std::string::npos) << fault;
   std::size_t k = 0;
-  EXPECT_NE(dance(k), "");
+  EXPECT_NE(dance_until_error(k), "");
   EXPECT_EQ(k, 0u);
   EXPECT_EQ(robot_->goals().size(), goals) << "a goal was sent after the fault";
 }

@@ -64,7 +64,7 @@ learn::QLearningConfig learning_config() {
   return q;
 }
 
-class RosLearn : public rt::WithMaster {
+class RosLearn : public rt::WithBaxter {
  protected:
   // Each arm's worst joint error, on the kinematic backend, at the deadline
   // of the move s -> a from rest over `duration_s` (its profile as long).
@@ -100,8 +100,6 @@ class RosLearn : public rt::WithMaster {
           << to_string(Arm(arm)) << " arm: " << k << " / " << r << " rad off, a hair from the tolerance";
     }
   }
-  const Model model_ = baxter();
-  const PoseSet poses_ = baxter_poses();
 };
 
 TEST_F(RosLearn, SameTableAsTheKinematicBackend) {

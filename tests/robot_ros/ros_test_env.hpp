@@ -31,6 +31,7 @@
 #include <thread>
 #include <vector>
 
+#include "robodance/error.hpp"
 #include "robodance/robot/collision.hpp"
 #include "robodance/robot/command.hpp"
 #include "robodance/robot/model.hpp"
@@ -244,6 +245,61 @@ inline std::vector<robot::JointVector> dance(const robot::Model& model, const ro
   }
   return moves;
 }
+
+/// A test on Baxter with the master up: its model, its 21 poses, home.
+class WithBaxter : public WithMaster {
+ protected:
+  const robot::Model model_ = robot::baxter();
+  const robot::PoseSet poses_ = robot::baxter_poses();
+  const robot::JointVector home_ = pose(poses_, "home").q;
+};
+
+/// The fault tests' fixture: the simulated robot in this process (so the
+/// test can inject its faults), a backend that brought it home, and four
+/// 1.5 s moves from 0.4 s on its clock.
+class WithFaultyRobot : public WithBaxter {
+ protected:
+  static constexpr double kMove_s = 1.5;
+  static constexpr double kFirstBeat_s = 0.4;
+
+  /// The robot at home under `ns`; it publishes its joints unless told not to.
+  void make_robot(const std::string& ns) {
+    robot_ = std::make_unique<robot::RosSimRobot>(model_, sim_config(ns), home_);
+  }
+  /// The backend: brings the robot home (its clock starts there) and plans the moves.
+  void connect(const robot::RosBackendConfig& cfg) {
+    backend_ = std::make_unique<robot::RosBackend>(model_, cfg);
+    backend_->go_to(home_);
+    targets_ = dance(model_, poses_, home_, 4, kMove_s - backend_->settle_s());
+    ASSERT_EQ(targets_.size(), 4u);
+  }
+
+  /// Dances the targets until an error; returns it ("" when none) and the move it stopped in.
+  std::string dance_until_error(std::size_t& stopped_at) {
+    try {
+      for (stopped_at = 0; stopped_at < targets_.size(); ++stopped_at)
+        backend_->execute(robot::make_move_command(model_, backend_->observe(), targets_[stopped_at],
+                                                   kFirstBeat_s + double(stopped_at) * kMove_s, kMove_s));
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  }
+
+  /// After a fault the backend refuses every command, the robot got no goal
+  /// after the `goals_at_fault` it had, and none is left running.
+  void expect_no_goal_after(std::size_t goals_at_fault) {
+    EXPECT_THROW(backend_->execute(robot::make_move_command(model_, targets_[1], targets_[2], 30.0, kMove_s)), Error);
+    EXPECT_THROW(backend_->go_to(home_), Error);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    EXPECT_EQ(robot_->goals().size(), goals_at_fault) << "a goal was sent after the fault";
+    for (const robot::SimGoalRecord& g : robot_->goals()) EXPECT_NE(g.outcome, "ACTIVE") << "a goal was left running";
+  }
+
+  std::unique_ptr<robot::RosSimRobot> robot_;
+  std::unique_ptr<robot::RosBackend> backend_;
+  std::vector<robot::JointVector> targets_;
+};
 
 /// Words of `s`, split at spaces.
 inline std::vector<std::string> words(const std::string& s) {

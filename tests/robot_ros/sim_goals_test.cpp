@@ -26,7 +26,7 @@ using Client = actionlib::SimpleActionClient<control_msgs::FollowJointTrajectory
 using Goal = control_msgs::FollowJointTrajectoryGoal;
 using Result = control_msgs::FollowJointTrajectoryResult;
 
-class SimGoals : public rt::WithMaster {
+class SimGoals : public rt::WithBaxter {
  protected:
   void start(const std::string& ns) {
     robot_ = std::make_unique<RosSimRobot>(model_, rt::sim_config(ns), home_);
@@ -55,8 +55,6 @@ class SimGoals : public rt::WithMaster {
   }
   JointVector left() const { return robot_->q().head(7); }
 
-  const Model model_ = baxter();
-  const JointVector home_ = rt::pose(baxter_poses(), "home").q;
   std::unique_ptr<RosSimRobot> robot_;
   std::unique_ptr<Client> client_;
 };

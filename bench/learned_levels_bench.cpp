@@ -1,14 +1,15 @@
 // robodance_bench_learned_levels: how the learned tracker's metrical level
 // depends on the beat DBN's settings (tempo-head weight, observation lambda,
 // beat region width, transition lambda).
-// Runs the network (or ensemble: train/join_networks.py) once per file,
-// decodes its activations at every setting asked for, and prints per
+// Runs the network (or ensemble: train/join_networks.py) once per file
+// (--causal: once more per setting, through the live tracker), decodes its
+// activations at every setting asked for, and prints per
 // folder (a development set each), and for all of them together, and per
 // setting the mean F-measure (mir_eval's: beats before 5 s dropped,
 // +-70 ms), how many files came out at double, half or another level
 // (median beat interval against the annotation's, 8 % tolerance), and the
 // downbeats' mean F-measure over the files that have NAME.downbeats.
-// Offline it also prints how strongly the network marks the off-beats (the
+// It also prints how strongly the network marks the off-beats (the
 // midpoints between annotated beats, where a pulse at twice the tempo puts
 // its extra beats) against the beats: the mean over the files of the ratio of
 // the beat activation's mean peak (+-1 frame) at each.
@@ -184,7 +185,7 @@ int main(int argc, char** argv) {
     };
     // Per folder (a development set each), then all of them together.
     std::vector<std::vector<Row>> rows(dirs.size() + 1, std::vector<Row>(settings.size()));
-    std::vector<double> offbeat(dirs.size() + 1, 0.0);  // sums of offbeat_ratio(), offline only
+    std::vector<double> offbeat(dirs.size() + 1, 0.0);  // sums of offbeat_ratio()
     for (std::size_t d = 0; d < dirs.size(); ++d) {
       const fs::path& dir = dirs[d];
       std::vector<fs::path> audio;
@@ -200,8 +201,9 @@ int main(int argc, char** argv) {
         const auto down_path = fs::path(path).replace_extension(".downbeats");
         const auto ref_down = fs::exists(down_path) ? read_beats(down_path) : std::vector<double>{};
         const auto samples = audio::load_mono(path.string(), net->features().sample_rate);
-        const beat::Activations act =
-            causal ? beat::Activations{} : net->run(beat::log_spectrogram(samples, net->features()));
+        // A causal network run over the whole file gives the activations the
+        // live tracker sees, frame by frame: the ratio below holds for both.
+        const beat::Activations act = net->run(beat::log_spectrogram(samples, net->features()));
         const double dur = double(samples.size()) / net->features().sample_rate, ref_iv = median_interval(ref);
         beat::OnsetFeatures onset;
         std::vector<float> odf;
@@ -214,11 +216,9 @@ int main(int argc, char** argv) {
           odf = beat::onset_function(onset, mc);
         }
         std::printf("%-40s", path.filename().string().c_str());
-        if (!causal) {
-          const double r = offbeat_ratio(act, ref);
-          offbeat[d] += r, offbeat[dirs.size()] += r;
-          std::printf(" off/beat %.2f", r);
-        }
+        const double r = offbeat_ratio(act, ref);
+        offbeat[d] += r, offbeat[dirs.size()] += r;
+        std::printf(" off/beat %.2f", r);
         auto score = [&](std::size_t setting, const beat::Beats& b) {
           const double f = f_measure(ref, b.times_s), ratio = median_interval(b.times_s) / ref_iv;
           const bool down = !causal && !ref_down.empty();
@@ -266,7 +266,7 @@ int main(int argc, char** argv) {
       for (std::size_t w = 0; w < settings.size(); ++w) {
         const Row& r = rows[d][w];
         char ratio[16] = "";
-        if (!causal && r.files) std::snprintf(ratio, sizeof ratio, "%.3f", offbeat[d] / r.files);
+        if (r.files) std::snprintf(ratio, sizeof ratio, "%.3f", offbeat[d] / r.files);
         std::printf("| %s | %s | %zu | %g | %g | %g | %g | %s | %d | %.3f | %d | %d | %d | %.3f (%d) | %s |\n", set.c_str(),
                     causal ? "causal" : "offline", net->members(), settings[w].lambda, settings[w].region,
                     settings[w].transition, settings[w].weight, settings[w].rules ? "yes" : "no", r.files,

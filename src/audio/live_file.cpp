@@ -2,6 +2,8 @@
 // path as a capture device (a block is handed over once its last sample has
 // "played"), so the live session can be run and measured without hardware.
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <thread>
 
 #include "robodance/audio/decoder.hpp"
@@ -24,7 +26,11 @@ class FilePlayer final : public PushSource {
     thread_ = std::thread([this] { play(); });
   }
   ~FilePlayer() override {
-    stop_.store(true);
+    {
+      const std::lock_guard<std::mutex> lock(wake_mutex_);
+      stop_.store(true);
+    }
+    wake_.notify_all();
     cancel();
     thread_.join();
   }
@@ -42,8 +48,15 @@ class FilePlayer final : public PushSource {
         played += std::int64_t(n);
         const std::span<const float> block(buffer_.data(), n * std::size_t(format_.channels));
         if (speed_ > 0.0) {
-          std::this_thread::sleep_until(start + std::chrono::duration_cast<clock::duration>(
-                                                    std::chrono::duration<double>(double(played) / frames_per_s)));
+          // Woken by the destructor: at a slow --speed a block may be minutes
+          // away, and the session must end as soon as it gives up.
+          std::unique_lock<std::mutex> lock(wake_mutex_);
+          if (wake_.wait_until(lock,
+                               start + std::chrono::duration_cast<clock::duration>(
+                                           std::chrono::duration<double>(double(played) / frames_per_s)),
+                               [this] { return stop_.load(); }))
+            break;
+          lock.unlock();
           push(block);  // as a device: never waits, drops when the consumer is behind
         } else if (!push_wait(block)) {
           break;
@@ -63,6 +76,8 @@ class FilePlayer final : public PushSource {
   double speed_;
   std::vector<float> buffer_;
   std::atomic<bool> stop_{false};
+  std::mutex wake_mutex_;
+  std::condition_variable wake_;
   std::thread thread_;
 };
 

@@ -67,6 +67,7 @@ nlohmann::json to_json(const std::string& file, const beat::Beats& b, const beat
 
 // Analyses every file (in parallel), reports the bad ones, keeps the good.
 std::vector<std::optional<beat::Beats>> analyse_all(const BeatOptions& o, int& failed) {
+  check_outputs(o.files, {o.output});
   beat::AnalyseConfig cfg = analyse_config(o);
   std::vector<std::optional<beat::Beats>> results(o.files.size());
   Progress progress("analysing", int(o.files.size()));
@@ -154,6 +155,7 @@ void register_beat_commands(CLI::App& app) {
   p->add_option("-o,--output", plot_out, "PNG to write")->required();
   p->add_option("--method", plot_method, "Beat method")->check(CLI::IsMember({"paper", "multifeature", "learned", "default"}));
   p->callback([] {
+    check_outputs({plot_file}, {plot_out});
     beat::AnalyseConfig cfg;
     cfg.method = beat::parse_method(plot_method);
     const beat::Beats found = beat::analyse_file(plot_file, cfg);

@@ -111,8 +111,8 @@ void add_common(CLI::App* c, std::string& file, std::string& method, std::string
 void add_learning(CLI::App* c, learn::QLearningConfig& q) {
   c->add_option("--moves", q.moves, "Moves of learning")->check(CLI::Range(1, 1000000))->capture_default_str();
   c->add_option("--seed", q.seed, "Random seed (the same seed gives the same table)")->capture_default_str();
-  c->add_option("--alpha", q.alpha, "Learning rate")->check(CLI::Range(0.0, 1.0))->capture_default_str();
-  c->add_option("--gamma", q.gamma, "Discount factor")->check(CLI::Range(0.0, 0.999))->capture_default_str();
+  c->add_option("--alpha", q.alpha, "Learning rate")->check(real_range(0.0, 1.0, true))->capture_default_str();
+  c->add_option("--gamma", q.gamma, "Discount factor")->check(real_range(0.0, 0.999))->capture_default_str();
   c->add_option("--explore-after", q.advanced_after, "Moves of exploration (greedy with p=0.1) before p=0.7")
       ->capture_default_str();
 }
@@ -140,8 +140,7 @@ std::string learned_table_path(const std::string& out) {
 constexpr int kInterruptedStatus = 130;
 
 void run_learn(const LearnOptions& o) {
-  for (const std::string* out : {&o.out, &o.csv, &o.curve_png, &o.curve_csv})
-    if (!out->empty()) util::check_writable(*out);
+  check_outputs({o.file, o.poses_file, o.robot.urdf}, {o.out, o.csv, o.curve_png, o.curve_csv});
   auto backend = make_backend(o.backend, make_model(o.robot));
   const robot::PoseSet poses = poses_for(backend->model(), o.poses_file, o.robot);
   const Track track = beats_of(o.file, o.method);
@@ -193,8 +192,9 @@ class PlayAlong final : public robot::Backend {
 #endif
 
 void run_dance(const DanceOptions& o) {
-  for (const std::string* out : {&o.out, &o.trajectory, &o.save_q, &o.video.video, &o.video.poster})
-    if (!out->empty()) util::check_writable(*out);
+  check_outputs({o.file, o.q_file, o.poses_file, o.robot.urdf},
+                {o.out, o.trajectory, o.save_q, o.video.video, o.video.poster});
+  check_video_outputs(o.video);
   auto backend = make_backend(o.backend, make_model(o.robot));
   // Opened first: no sound card is a clear error before anything moves.
   std::unique_ptr<audio::Player> player;

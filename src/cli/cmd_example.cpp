@@ -15,13 +15,14 @@ void register_example_command(CLI::App& app) {
   static double bpm_end = 0.0;
   auto* e = app.add_subcommand("example", "Write the bundled example track: a drum-and-bass loop at a known tempo");
   e->add_option("-o,--output", out, "WAV file to write")->required();
-  e->add_option("--bpm", cfg.bpm, "Tempo [BPM]")->check(CLI::Range(30.0, 300.0))->capture_default_str();
-  e->add_option("--bpm-end", bpm_end, "Tempo at the end, for a linear tempo change [BPM]")->check(CLI::Range(30.0, 300.0));
-  e->add_option("--duration", cfg.duration_s, "Length [s]")->check(CLI::Range(1.0, 3600.0))->capture_default_str();
+  e->add_option("--bpm", cfg.bpm, "Tempo [BPM]")->check(real_range(30.0, 300.0))->capture_default_str();
+  e->add_option("--bpm-end", bpm_end, "Tempo at the end, for a linear tempo change [BPM]")->check(real_range(30.0, 300.0));
+  e->add_option("--duration", cfg.duration_s, "Length [s]")->check(real_range(1.0, 3600.0))->capture_default_str();
   e->add_option("--meter", cfg.beats_per_bar, "Beats per bar (3 or 4)")->check(CLI::IsMember({3, 4}))->capture_default_str();
   e->add_option("--seed", cfg.seed, "Random seed of the arrangement")->capture_default_str();
   e->add_option("--beats", beats_out, "Also write the true beat times here, one a line");
   e->callback([] {
+    check_outputs({}, {out, beats_out});
     audio::SynthConfig c = cfg;
     if (bpm_end > 0) c.bpm_end = bpm_end;
     const audio::SynthTrack track = audio::synth_track(c);

@@ -56,6 +56,8 @@ void run_live(const LiveOptions& o) {
     for (const auto& d : devices) std::cout << d << "\n";
     return;
   }
+  // The log is written from the first line on: it must not be the music.
+  check_outputs({o.input == "-" ? std::string() : o.input, o.poses_file}, {o.log});
   audio::LiveConfig in_cfg;
   in_cfg.timeout_s = o.timeout_s;
   dance::LiveSessionConfig session_cfg;
@@ -174,10 +176,10 @@ void register_live_command(CLI::App& app) {
   c->add_option("--rate", o.rate, "Sample rate of raw PCM [Hz]")->check(CLI::Range(8000, 192000));
   c->add_option("--channels", o.channels, "Channels of raw PCM")->check(CLI::Range(1, 64));
   c->add_option("--speed", o.speed, "Play a file at this many times real speed (0: as fast as possible)")
-      ->check(CLI::Range(0.0, 1000.0))
+      ->check(real_range(0.0, 1000.0))
       ->capture_default_str();
   c->add_option("--timeout", o.timeout_s, "End with an error when no audio arrives for this long [s]")
-      ->check(CLI::Range(0.1, 3600.0))
+      ->check(real_range(0.1, 3600.0))
       ->capture_default_str();
   c->add_option("--format", o.format,
                 "txt, or json: one object a line, a beat is {\"beat\": s, \"bpm\": .., \"confidence\": ..}")

@@ -25,6 +25,7 @@ void register_pose_command(CLI::App& app) {
   p->add_option("--sheet", sheet, "Also draw every pose in a grid with its name to this PNG");
   add_gl_option(p, gl);
   p->callback([] {
+    check_outputs({file, robot_opts.urdf}, {sheet});
     const robot::Model model = make_model(robot_opts);
     if (file.empty() && !robot_opts.urdf.empty()) throw Error(robot_opts.urdf, "a robot from a URDF needs a pose file");
     const robot::PoseSet set = file.empty() ? robot::baxter_poses() : robot::load_poses(file, model);

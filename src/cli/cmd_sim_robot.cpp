@@ -20,7 +20,7 @@ void register_sim_robot_command(CLI::App& app) {
   s->add_option("--backend", cfg.backend, "Servo model behind the joint states")
       ->check(CLI::IsMember({"kinematic"}))
       ->capture_default_str();
-  s->add_option("--rate", cfg.publish_hz, "joint_states rate [Hz]")->check(CLI::Range(1.0, 1000.0))->capture_default_str();
+  s->add_option("--rate", cfg.publish_hz, "joint_states rate [Hz]")->check(real_range(1.0, 1000.0))->capture_default_str();
   s->footer("ROS arguments: __name:=NAME renames the node (default robodance_sim_robot, one robot per "
             "namespace), __ns:=/NS serves robot/joint_states and robot/limb/... under /NS, from:=to remaps a name.");
   s->callback([] {

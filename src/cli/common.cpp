@@ -3,6 +3,9 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdlib>
+#include <cmath>
+#include <filesystem>
 #include <cstdio>
 #include <iostream>
 #include <mutex>
@@ -27,6 +30,27 @@ void Progress::update(int done, const std::string& detail) {
 void Progress::finish() {
   if (tty_ && open_) std::fprintf(stderr, "\r\033[K");
   open_ = false;
+}
+
+CLI::Validator real_range(double lo, double hi, bool lo_open) {
+  char desc[96];
+  std::snprintf(desc, sizeof desc, "%c%g - %g]", lo_open ? '(' : '[', lo, hi);
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        const bool number = end != text.c_str() && *end == '\0' && std::isfinite(v);
+        if (number && (lo_open ? v > lo : v >= lo) && v <= hi) return {};
+        return "Value " + text + " not in range " + desc;
+      },
+      desc);
+}
+
+void check_outputs(const std::vector<std::string>& inputs, const std::vector<std::string>& outputs) {
+  for (const std::string& out : outputs)
+    if (!out.empty() && out != "-") util::check_writable(out);
+  util::check_distinct(std::vector<std::filesystem::path>(inputs.begin(), inputs.end()),
+                       std::vector<std::filesystem::path>(outputs.begin(), outputs.end()));
 }
 
 void emit(const std::string& path, const std::string& content) {

@@ -28,6 +28,17 @@ class Progress {
 /// Writes `content` to `path` atomically, or to stdout when path is "-" or empty.
 void emit(const std::string& path, const std::string& content);
 
+/// A real-valued option's check: a number from lo to hi (lo itself excluded
+/// when lo_open). CLI::Range lets NaN through, as every comparison with NaN
+/// is false, and a NaN option would then be ignored or fail far from where
+/// it was given.
+CLI::Validator real_range(double lo, double hi, bool lo_open = false);
+
+/// Before any work starts: every output can be written there
+/// (util::check_writable) and none is an input or another output
+/// (util::check_distinct). Empty names are skipped.
+void check_outputs(const std::vector<std::string>& inputs, const std::vector<std::string>& outputs);
+
 /// Runs job(i) for i in [0, n) on `jobs` threads. A job that throws records its
 /// message (printed as "robodance: MESSAGE" on stderr, in input order) and the
 /// others go on. Returns the number of failed jobs.

@@ -2,6 +2,9 @@
 
 #include "video.hpp"
 
+#include <sys/stat.h>
+
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -56,13 +59,18 @@ void render_clip(robot::MujocoBackend& sim, dance::MotionClip clip, const std::s
   cfg.height = h;
   cfg.title = title;
   cfg.gl = dance::parse_gl_api(o.gl);
+  const double end = clip.motion.empty() ? 0.0 : clip.motion.back().t_s;
+  if (!o.poster.empty() && o.poster_s > end) {
+    char msg[96];
+    std::snprintf(msg, sizeof msg, "%.2f s is after the end of the dance (%.2f s)", o.poster_s, end);
+    throw Error("--poster-time", msg);
+  }
   if (!o.video.empty()) {
     Progress progress("rendering", 100);
     dance::render_video(sim, clip, audio_path, o.video, cfg,
                         [&](double f) { progress.update(int(f * 100.0), "% of " + o.video); });
   }
   if (!o.poster.empty()) {
-    const double end = clip.motion.empty() ? 0.0 : clip.motion.back().t_s;
     dance::render_poster(sim, clip, o.poster_s >= 0 ? o.poster_s : end / 2.0, o.poster, cfg);
   }
 }
@@ -73,7 +81,8 @@ void render_clip(robot::MujocoBackend& sim, dance::MotionClip clip, const std::s
 void add_video_options(CLI::App* cmd, VideoOptions& o) {
   cmd->add_option("--video", o.video, "Render the dance with its music to this MP4 (MuJoCo, offscreen)");
   cmd->add_option("--poster", o.poster, "Render one frame of the dance to this PNG");
-  cmd->add_option("--poster-time", o.poster_s, "Time of the poster frame [s] (default: the middle)");
+  cmd->add_option("--poster-time", o.poster_s, "Time of the poster frame [s] (default: the middle)")
+      ->check(real_range(0.0, 1e6));
   cmd->add_option("--size", o.size, "Video size WxH")->capture_default_str();
   add_gl_option(cmd, o.gl);
 }
@@ -84,6 +93,14 @@ void add_gl_option(CLI::App* cmd, std::string& gl) {
                   "(MUJOCO_GL if set, else egl, then osmesa)")
       ->check(CLI::IsMember({"auto", "egl", "osmesa"}))
       ->capture_default_str();
+}
+
+void check_video_outputs(const VideoOptions& o) {
+  struct stat st {};
+  // ffmpeg's MP4 muxer seeks back to write its index, and waits for ever
+  // to open a pipe nobody reads: a video goes to a file.
+  if (!o.video.empty() && ::stat(o.video.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode))
+    throw Error(o.video, "not a regular file: a video is written to a file (MP4 needs to seek)");
 }
 
 void render_dance(const dance::Choreography& dance, robot::Backend& backend, const robot::PoseSet& poses,
@@ -146,8 +163,8 @@ void register_render_command(CLI::App& app) {
   r->add_option("--size", o.size, "Video size WxH")->capture_default_str();
   add_gl_option(r, o.gl);
   r->callback([] {
-    for (const std::string* out : {&o.video, &o.poster})
-      if (!out->empty()) util::check_writable(*out);
+    check_outputs({json, audio}, {o.video, o.poster});
+    check_video_outputs(o);
     if (is_session_log(json)) {
       const dance::LiveLog log = dance::read_live_log(json);
       if (log.moves.empty()) throw Error(json, "the session has no moves to show (was it run with --dance?)");
@@ -160,7 +177,7 @@ void register_render_command(CLI::App& app) {
 #endif
       return;
     }
-    if (audio.empty()) throw Error("FILE", "a choreography is rendered with its music: give the audio file");
+    if (audio.empty()) throw Error(json, "a choreography is rendered with its music: give its audio file after it");
     const dance::Choreography c = dance::read_choreography(json);
 #ifdef ROBODANCE_HAVE_MUJOCO
     robot::MujocoBackend sim(robot::baxter());

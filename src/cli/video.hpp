@@ -23,6 +23,9 @@ void add_gl_option(CLI::App* cmd, std::string& gl);
 /// Adds --video, --poster, --size, --gl to a subcommand.
 void add_video_options(CLI::App* cmd, VideoOptions& o);
 
+/// Throws when the video output is a pipe or a device (before any work).
+void check_video_outputs(const VideoOptions& o);
+
 /// Renders what `backend` did in `dance` (its recorded trace) with the music of
 /// `audio_path`; `beats` (nullable), the track's, gives the bars and the local tempo.
 void render_dance(const dance::Choreography& dance, robot::Backend& backend, const robot::PoseSet& poses,

@@ -103,6 +103,37 @@ void AtomicFile::commit() {
   committed_ = true;
 }
 
+namespace {
+// What a path names for check_distinct(): an existing regular file by its
+// inode (so a hard link or a symlink is the same file), a new one by its
+// absolute path; nothing (empty) for what is written in place.
+std::string file_identity(const fs::path& p) {
+  if (p.empty() || p == "-" || names_a_descriptor(p)) return {};
+  struct stat st {};
+  if (::stat(p.c_str(), &st) == 0)
+    return S_ISREG(st.st_mode) ? "inode " + std::to_string(st.st_dev) + ":" + std::to_string(st.st_ino) : std::string();
+  std::error_code ec;
+  const fs::path abs = fs::weakly_canonical(fs::absolute(follow_links(p), ec), ec);
+  return ec ? "path " + fs::absolute(p).lexically_normal().string() : "path " + abs.string();
+}
+}  // namespace
+
+void check_distinct(const std::vector<fs::path>& inputs, const std::vector<fs::path>& outputs) {
+  std::vector<std::string> seen;
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    const std::string id = file_identity(outputs[i]);
+    if (id.empty()) continue;
+    for (const fs::path& in : inputs)
+      if (file_identity(in) == id)
+        throw Error(outputs[i].string(), in == outputs[i] ? std::string("is also an input: it would be overwritten")
+                                                          : "the same file as the input " + in.string());
+    for (std::size_t j = 0; j < i; ++j)
+      if (file_identity(outputs[j]) == id)
+        throw Error(outputs[i].string(), outputs[j] == outputs[i] ? std::string("named for two outputs")
+                                                                  : "the same file as the output " + outputs[j].string());
+  }
+}
+
 void write_text_atomic(const fs::path& path, std::string_view content) {
   AtomicFile file(path);
   {

@@ -35,6 +35,13 @@ std::vector<double> parse_times(const std::string& text) {
   return t;
 }
 
+std::string slurp(const std::string& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
 int count_lines(const std::string& s) { return int(std::count(s.begin(), s.end(), '\n')); }
 
 class Cli : public ::testing::Test {
@@ -191,6 +198,78 @@ TEST_F(Cli, AMissingOutputFolderIsNamedBeforeAnyWork) {
   EXPECT_TRUE(std::filesystem::is_empty(d.path()));
 }
 
+// An output that names an input (itself, through a link, or a hard link)
+// would destroy what is being read: every subcommand refuses it before any
+// work, in one line, and the input is left as it was. So are two outputs
+// given one path (one would be lost).
+TEST_F(Cli, AnOutputThatIsAnInputIsRefusedAndTheInputKept) {
+  TempDir d;
+  const std::string music = d.file("music.wav"), table = d.file("q.json"), link = d.file("link.wav"),
+                    hard = d.file("hard.wav");
+  std::filesystem::copy_file(wav_, music);
+  std::filesystem::create_symlink(music, link);
+  std::filesystem::create_hard_link(music, hard);
+  auto r = run_command(kCli + " learn " + q(music) + " --moves 30 -o " + q(table));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string music_bytes = slurp(music), table_bytes = slurp(table);
+  const std::string m = q(music), t = q(table);
+  const std::vector<std::string> cases = {
+      " beats " + m + " -o " + m,
+      " tempo " + m + " -o " + q(link),
+      " beats " + m + " -o " + q(hard),
+      " plot " + m + " -o " + m,
+      " learn " + m + " --moves 30 -o " + m,
+      " learn " + m + " --moves 30 -o " + q(d.file("a.json")) + " --csv " + q(d.file("a.json")),
+      " dance " + m + " --q " + t + " -o " + t,
+      " dance " + m + " --q " + t + " -o " + q(d.file("d.json")) + " --save-q " + m,
+      " example -o " + q(d.file("e.wav")) + " --beats " + q(d.file("e.wav")),
+      " live --input " + m + " --speed 0 --log " + m,
+  };
+  for (const std::string& args : cases) {
+    r = run_command(kCli + args);
+    EXPECT_EQ(r.status, 1) << args << "\n" << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << args << "\n" << r.err;
+    EXPECT_TRUE(r.err.find("is also an input") != std::string::npos ||
+                r.err.find("the same file as the input") != std::string::npos ||
+                r.err.find("named for two outputs") != std::string::npos)
+        << args << "\n" << r.err;
+  }
+  EXPECT_TRUE(slurp(music) == music_bytes) << "an input was overwritten";
+  EXPECT_TRUE(slurp(table) == table_bytes) << "the Q table was overwritten";
+  EXPECT_TRUE(std::filesystem::is_symlink(std::filesystem::symlink_status(link)));
+  EXPECT_FALSE(std::filesystem::exists(d.file("a.json")));
+  EXPECT_FALSE(std::filesystem::exists(d.file("e.wav")));
+}
+
+// NaN passes every "lo <= x <= hi" test by failing none: a real-valued
+// option refuses it as a usage error, as it does a value out of range.
+TEST_F(Cli, NaNAndOutOfRangeRealOptionsAreUsageErrors) {
+  TempDir d;
+  const std::string out = d.file("x.wav");
+  for (const std::string& args : {" example -o " + q(out) + " --bpm-end nan", " example -o " + q(out) + " --bpm nan",
+                                  " example -o " + q(out) + " --duration inf",
+                                  " learn " + q(wav_) + " -o " + q(d.file("q.json")) + " --alpha 0",
+                                  " learn " + q(wav_) + " -o " + q(d.file("q.json")) + " --gamma nan",
+                                  " live --input " + q(wav_) + " --speed nan"}) {
+    const auto r = run_command(kCli + args);
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find("not in range"), std::string::npos) << args << "\n" << r.err;
+  }
+  EXPECT_TRUE(std::filesystem::is_empty(d.path()));
+}
+
+// A file played slower than real time hands a block over only when it has
+// "played"; when the input timeout gives up first, the session ends then,
+// not when the next block would have come (minutes later at this speed).
+TEST_F(Cli, ASlowFileEndsAtTheInputTimeout) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto r = run_command(kCli + " live --input " + q(wav_) + " --speed 0.0001 --timeout 1");
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("no audio for 1.0 s"), std::string::npos) << r.err;
+  EXPECT_LT(took, 20.0) << "ended long after its input timeout";
+}
+
 TEST_F(Cli, OneBadFileDoesNotStopTheOthers) {
   TempDir d;
   const std::string missing = d.file("missing.wav");
@@ -258,17 +337,6 @@ TEST_F(Cli, BadPoseFileNamesThePoseAndJoint) {
   EXPECT_NE(r.err.find("too_far"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("left_e1"), std::string::npos) << r.err;
   EXPECT_EQ(count_lines(r.err), 1) << r.err;
-}
-
-}  // namespace
-
-namespace {
-
-std::string slurp(const std::string& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
 }
 
 TEST_F(Cli, LearnThenDanceOnTheExampleTrack) {
@@ -437,7 +505,7 @@ TEST_F(Cli, ALiveSessionLogRendersToAVideo) {
   ASSERT_EQ(run_command(kCli + " dance " + q(clip) + " --moves 100 -o " + q(d.file("d.json"))).status, 0);
   r = run_command(kCli + " render " + q(d.file("d.json")) + " -o " + q(d.file("x.mp4")));
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.err.find("give the audio file"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("give its audio file"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(d.file("x.mp4")));
 }
 

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace robodance::util {
 
@@ -46,6 +47,15 @@ class AtomicFile {
 /// folder, a directory), leaving nothing behind: a long job checks its
 /// outputs before it starts, not after an hour of work.
 void check_writable(const std::filesystem::path& target);
+
+/// Throws Error("OUTPUT: is also an input (INPUT)") when an output names the
+/// file an input does, through another name or a link (writing it would
+/// destroy what is being read), and Error("OUTPUT: named for two outputs")
+/// when two outputs do (one would be lost). Devices, pipes and standard
+/// output are written in place, not replaced, so they may repeat. Empty
+/// names are skipped.
+void check_distinct(const std::vector<std::filesystem::path>& inputs,
+                    const std::vector<std::filesystem::path>& outputs);
 
 /// Writes `content` to `path` atomically.
 void write_text_atomic(const std::filesystem::path& path, std::string_view content);

@@ -270,6 +270,20 @@ TEST_F(Cli, ASlowFileEndsAtTheInputTimeout) {
   EXPECT_LT(took, 20.0) << "ended long after its input timeout";
 }
 
+// An MP4 cannot go to a pipe (its muxer seeks back to write the index, and
+// ffmpeg waits for ever to open a FIFO nobody reads): refused at once.
+TEST_F(Cli, AVideoToAPipeIsRefusedBeforeAnyWork) {
+  TempDir d;
+  const std::string fifo = d.file("video.mp4");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const auto r = run_command("timeout 60 " + kCli + " dance " + q(wav_) + " -o " + q(d.file("d.json")) + " --video " +
+                             q(fifo));
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find(fifo + ": not a regular file"), std::string::npos) << r.err;
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(d.file("d.json")));
+}
+
 TEST_F(Cli, OneBadFileDoesNotStopTheOthers) {
   TempDir d;
   const std::string missing = d.file("missing.wav");
@@ -466,6 +480,16 @@ TEST_F(Cli, DanceVideoOnThePhysicsBackend) {
   EXPECT_NE(probe.out.find("video,320,180"), std::string::npos) << probe.out;
   EXPECT_NE(probe.out.find("audio"), std::string::npos) << probe.out;
   EXPECT_TRUE(std::filesystem::exists(poster));
+}
+
+// A poster time after the dance would draw its last frame: an error instead.
+TEST_F(Cli, APosterTimeAfterTheDanceIsAnError) {
+  TempDir d;
+  const auto r = run_command(kCli + " dance " + q(wav_) + " --moves 30 -o " + q(d.file("d.json")) + " --poster " +
+                             q(d.file("p.png")) + " --poster-time 1000 --size 160x90");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("--poster-time: 1000.00 s is after the end of the dance"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(d.file("p.png")));
 }
 
 // A user's robot: its URDF, its poses, a poster drawn from its own visuals

@@ -72,6 +72,7 @@ void run_live(const LiveOptions& o) {
   if (o.dance) {
     backend = make_backend(o.backend);
     poses = o.poses_file.empty() ? robot::baxter_poses() : robot::load_poses(o.poses_file, backend->model());
+    if (poses->size() < 2) throw Error(o.poses_file, "has one pose: a dance moves between at least two");
   }
 
   // Console, log and dancer first: learning every band (--precompute) is

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -21,6 +22,8 @@ constexpr const char* kFormat = "robodance-qtable";
 constexpr int kVersion = 1;
 
 std::string read_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw Error(path, "is a directory, not a Q table file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path, "cannot open the Q table file");
   std::ostringstream s;

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <sstream>
@@ -119,7 +121,18 @@ std::string PoseSet::fingerprint() const {
   return hex;
 }
 
+namespace {
+// A token quoted in an error, cut short: the message stays one readable line
+// whatever the file holds (a megabyte-long "name" included).
+std::string shown(const std::string& s) {
+  constexpr std::size_t kMax = 40;
+  return s.size() <= kMax ? s : s.substr(0, kMax) + "...";
+}
+}  // namespace
+
 PoseSet load_poses(const std::string& path, const Model& model, const CollisionConfig& cfg) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw Error(path, "is a directory, not a pose file");
   std::ifstream in(path);
   if (!in) throw Error(path, "cannot open the pose file");
   return read_poses(in, path, model, cfg);
@@ -138,7 +151,7 @@ PoseSet read_poses(std::istream& in, const std::string& path, const Model& model
     Pose p;
     p.name = trim(line.substr(0, colon));
     if (!valid_name(p.name))
-      throw Error(at, "'" + p.name + "' is not a pose name (letters, digits, '_', '-' or '.', without spaces)");
+      throw Error(at, "'" + shown(p.name) + "' is not a pose name (letters, digits, '_', '-' or '.', without spaces)");
     std::istringstream fields(line.substr(colon + 1));
     std::vector<double> q;
     for (std::string tok; fields >> tok;) {
@@ -147,9 +160,11 @@ PoseSet read_poses(std::istream& in, const std::string& path, const Model& model
       const char* b = tok.data() + (tok[0] == '+' ? 1 : 0);
       const char* e = tok.data() + tok.size();
       auto r = std::from_chars(b, e, v);
-      if (r.ec == std::errc::result_out_of_range) v = (tok[0] == '-' ? -1.0 : 1.0) * HUGE_VAL;
+      // Out of range is an overflow (+-inf: refused below as not finite) or
+      // an underflow (1e-400), which strtod rounds to zero as it should.
+      if (r.ec == std::errc::result_out_of_range) v = std::strtod(tok.c_str(), nullptr);
       else if (r.ec != std::errc() || r.ptr != e)
-        throw Error(at, "pose '" + p.name + "': '" + tok + "' is not a number");
+        throw Error(at, "pose '" + p.name + "': '" + shown(tok) + "' is not a number");
       q.push_back(v);
     }
     p.q = Eigen::Map<const JointVector>(q.data(), Eigen::Index(q.size()));

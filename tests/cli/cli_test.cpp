@@ -284,6 +284,16 @@ TEST_F(Cli, AVideoToAPipeIsRefusedBeforeAnyWork) {
   EXPECT_FALSE(std::filesystem::exists(d.file("d.json")));
 }
 
+// Learning moves between poses: a file of one is named, before any work.
+TEST_F(Cli, APoseFileOfOnePoseIsNamed) {
+  TempDir d;
+  const std::string one = d.file("one.txt");
+  std::ofstream(one) << "home: 0 -0.55 0 0.75 0 1.26 0  0 -0.55 0 0.75 0 1.26 0\n";
+  const auto r = run_command(kCli + " learn " + q(wav_) + " --poses " + q(one) + " -o " + q(d.file("q.json")));
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find(one + ": has one pose: a dance moves between at least two"), std::string::npos) << r.err;
+}
+
 TEST_F(Cli, OneBadFileDoesNotStopTheOthers) {
   TempDir d;
   const std::string missing = d.file("missing.wav");

@@ -63,6 +63,16 @@ TEST(QTable, JsonRoundTripsExactly) {
   EXPECT_NO_THROW(load_qtable(dir.file("q.json"), test::small_poses()));
 }
 
+TEST(QTable, ADirectoryIsNamedAsOne) {
+  test::TempDir dir;
+  try {
+    load_qtable(dir.path().string(), test::small_poses());
+    FAIL() << "a directory loaded as a Q table";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), dir.path().string() + ": is a directory, not a Q table file");
+  }
+}
+
 TEST(QTable, KeepsWhatLearningSawAndSavesItInJsonOnly) {
   test::TempDir dir;
   QTable t = sample_table();

@@ -194,6 +194,35 @@ TEST(PoseFile, NonFiniteAngle) {
             "poses.txt:1: pose 'big': joint right_w2 is not a finite number");
 }
 
+// A value too small for a double is zero, not "not finite" (strtod's rounding).
+TEST(PoseFile, AnUnderflowingAngleIsZero) {
+  test::TempDir dir;
+  const std::string path =
+      write(dir, std::string("tiny: 1e-400 -0.55 0 0.75 0 1.26 0  0 -0.55 0 0.75 0 1.26 0\nup: ") + kUp + "\n");
+  const PoseSet set = load_poses(path, baxter());
+  EXPECT_EQ(set.poses[0].q[0], 0.0);
+}
+
+// The error stays one short line whatever the file holds.
+TEST(PoseFile, AHugeBadTokenIsCutShortInTheError) {
+  const std::string name(1 << 20, '?');
+  const std::string msg = load_error(name + ": " + kHome + "\n");
+  EXPECT_LT(msg.size(), 200u) << msg.substr(0, 200);
+  EXPECT_NE(msg.find("is not a pose name"), std::string::npos) << msg.substr(0, 200);
+  EXPECT_LT(load_error("bad: 0 -0.55 " + std::string(1 << 20, 'x') + " 0.75 0 1.26 0  0 -0.55 0 0.75 0 1.26 0\n").size(),
+            200u);
+}
+
+TEST(PoseFile, ADirectoryIsNamedAsOne) {
+  test::TempDir dir;
+  try {
+    load_poses(dir.path().string(), baxter());
+    FAIL() << "a directory loaded as poses";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), dir.path().string() + ": is a directory, not a pose file");
+  }
+}
+
 TEST(PoseFile, SyntaxErrors) {
   EXPECT_EQ(load_error(std::string("home: ") + kHome + "\njust some words\n"),
             "poses.txt:2: expected 'name: angles', found no ':'");

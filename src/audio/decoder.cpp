@@ -2,20 +2,26 @@
 
 #include <fcntl.h>
 #include <sndfile.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <optional>
 #include <sstream>
+#include <string_view>
 #include <system_error>
 
+#include "mpeg_check.hpp"
 #include "quiet_stderr.hpp"
 #include "riff_check.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/fixed.hpp"
 #include "robodance/util/warning.hpp"
 
 namespace robodance::audio {
@@ -77,13 +83,15 @@ void check_is_readable_file(const std::string& path) {
   if (fs::is_regular_file(st) && fs::file_size(path, ec) == 0 && !ec) throw Error(path, "empty file");
 }
 
-// Headers libsndfile would loop on (riff_check.hpp). Only a regular file is
-// looked at: reading a pipe or a device here would take bytes sf_open needs.
-void check_chunk_layout(const std::string& path) {
+// Calls look(read_at, size) on the file's bytes when it is a regular file;
+// nullopt otherwise. Only a regular file is looked at: reading a pipe or a
+// device here would take bytes sf_open needs.
+template <class Look>
+auto look_at_regular_file(const std::string& path, Look look) -> std::optional<decltype(look(detail::ReadAt{}, 0))> {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return;  // sf_open gives the reason
+  if (fd < 0) return std::nullopt;  // sf_open gives the reason
   struct stat sb {};
-  std::optional<std::string> fault;
+  std::optional<decltype(look(detail::ReadAt{}, 0))> result;
   if (::fstat(fd, &sb) == 0 && S_ISREG(sb.st_mode)) {
     const detail::ReadAt read_at = [fd](std::uint64_t offset, std::span<std::uint8_t> out) {
       std::size_t done = 0;
@@ -95,11 +103,18 @@ void check_chunk_layout(const std::string& path) {
       }
       return done;
     };
-    fault = detail::riff_fault(read_at, std::uint64_t(sb.st_size));
+    result = look(read_at, std::uint64_t(sb.st_size));
   }
   ::close(fd);
-  if (fault) throw Error(path, *fault);
+  return result;
 }
+
+// Headers libsndfile would loop on (riff_check.hpp).
+void check_chunk_layout(const std::string& path) {
+  const auto fault = look_at_regular_file(path, detail::riff_fault);
+  if (fault && *fault) throw Error(path, **fault);
+}
+
 }  // namespace
 
 std::vector<std::string> supported_extensions() {
@@ -122,9 +137,74 @@ std::vector<std::string> supported_extensions() {
   return ext;
 }
 
+namespace {
+// How far the decoder goes to read past damage, and what it calls too little.
+// libmpg123 ends an MP3 at the first damaged frame header (libsndfile asks it
+// to stop where the stream's parameters seem to change) and libFLAC at a frame
+// that lost sync; neither goes on by itself, but a fresh handle sought past
+// the damage does.
+// Read errors in a row retried on the same handle: libmpg123 looks up to
+// 1024 bytes further for a frame each time (its resync limit), so this gets
+// past 16 KB of damage, 1-2 s of a typical MP3.
+constexpr int kMaxReadRetries = 16;
+// Where the file is reopened and sought to, past the point where decoding
+// stopped: two MP3 frames at 44.1 kHz, so a damaged frame or two costs
+// about 0.05 s of silence. Doubled after each try that finds no audio.
+constexpr double kResyncStepS = 0.05;
+// Tries in a row that find no audio before the rest is given up: the step
+// reaches 0.05 * 2^7 = 6.4 s, 12.75 s past the stop in all.
+constexpr int kMaxFruitlessResyncs = 8;
+// Reopens in all: each reads the MP3 from the start to seek, and a file
+// damaged throughout would otherwise be reopened frame by frame.
+constexpr int kMaxResyncs = 64;
+// Less audio missing than this counts as none (codec edges: the lossy
+// formats' lengths agree with their decoders within 10 ms).
+constexpr double kLengthToleranceS = 0.05;
+// A file cut short holds good audio, only less of it: analysed unless under
+// this fraction of what the header promises is there (0.8 s of a 30 s song
+// gives a tempo, but not the song's). Not for WAV and AIFF, whose data size
+// is a placeholder (0xFFFFFFFF) in a recording written as a stream:
+// libsndfile gives them the length the file holds (check_truncation).
+constexpr double kMinHeldFraction = 0.1;
+// A file damaged throughout decodes in scraps between the skipped stretches:
+// refused when more than this fraction of it is missing, as the beats of a
+// patchwork are not the song's either.
+constexpr double kMaxMissingFraction = 0.5;
+
+// Samples in an MPEG-1 Layer III frame, the most one damaged frame spoils.
+constexpr std::size_t kMpegFrameFrames = 1152;
+
+// What is kept of libmpg123's stderr from one read: a damaged frame costs a
+// line or two; only whether it spoke matters, and other threads' lines.
+constexpr off_t kMaxCaughtBytes = 1 << 16;
+
+std::string seconds(std::int64_t frames, int rate) { return util::fixed(double(frames) / rate, 1); }
+
+// libmpg123's lines ("Note: Illegal Audio-MPEG-Header ...", "[src/libmpg123/
+// layer3.c:...] error: dequantization failed!"); anything else that reached
+// stderr meanwhile came from another thread and is passed on.
+bool is_mpg123_line(std::string_view l) {
+  return l.starts_with("Note: ") || l.starts_with("Warning: ") ||
+         (l.starts_with("[") && l.find("mpg123") != std::string_view::npos);
+}
+}  // namespace
+
 struct Decoder::Impl {
   Info info;
   SNDFILE* file = nullptr;
+  bool mpeg = false;
+  bool regular = false;          // a regular file: it can be reopened and its size is known
+  bool exact_length = false;     // info.frames is the file's length, not a guess (mpeg_check.hpp)
+  bool length_unknown = false;   // info.frames is 0 for "not known"
+  int mpg123_said = -1;          // memfd that catches libmpg123's stderr while it decodes
+  std::int64_t position = 0;     // frames handed out: decoded plus silence for what was skipped
+  std::int64_t decoded = 0;      // of them, decoded from the file
+  std::int64_t gap = 0;          // silence still to hand out before the file is read again
+  std::optional<std::int64_t> damage_at;  // where the first damage was seen
+  std::int64_t decoded_at_damage = 0;
+  std::string read_error;        // libsndfile's reason for the last failed read
+  int retries = 0, resyncs = 0;
+  bool ended = false;
 
   explicit Impl(const std::string& path) {
     info.path = path;
@@ -148,14 +228,23 @@ struct Decoder::Impl {
     }
     info.sample_rate = sfi.samplerate;
     info.channels = sfi.channels;
-    info.frames = std::max<sf_count_t>(sfi.frames, 0);
+    // SF_COUNT_MAX: libsndfile cannot tell (an Ogg whose last page is cut,
+    // a stream on a pipe); callers size buffers by the length, so say 0.
+    length_unknown = sfi.frames == SF_COUNT_MAX;
+    info.frames = length_unknown ? 0 : std::max<sf_count_t>(sfi.frames, 0);
     info.format = format_name(sfi.format);
     info.encoding = encoding_name(sfi.format);
     if (info.channels < 1) fail("no channels");
     if (info.sample_rate < kMinSampleRate || info.sample_rate > kMaxSampleRate)
       fail("sample rate " + std::to_string(info.sample_rate) + " Hz is outside 8..192 kHz");
     check_truncation();
-    if (info.frames == 0) fail("no audio frames");
+    if (info.frames == 0 && !length_unknown) fail("no audio frames");
+    mpeg = (sfi.format & SF_FORMAT_TYPEMASK) == SF_FORMAT_MPEG;
+    const auto exact = look_at_regular_file(
+        path, [&](const detail::ReadAt& read_at, std::uint64_t size) { return !mpeg || detail::mpeg_length_is_exact(read_at, size); });
+    regular = exact.has_value() && sfi.seekable;
+    exact_length = regular && *exact;
+    if (mpeg) mpg123_said = ::memfd_create("robodance-mpg123", MFD_CLOEXEC);  // -1: to /dev/null
   }
 
   // A WAV or AIFF whose header promises more audio than the file holds:
@@ -182,19 +271,228 @@ struct Decoder::Impl {
   }
   ~Impl() {
     if (file) sf_close(file);
+    if (mpg123_said >= 0) ::close(mpg123_said);
   }
   [[noreturn]] void fail(const std::string& problem) {
-    sf_close(file);
+    if (file) sf_close(file);
     file = nullptr;
     throw Error(info.path, problem);
   }
 
   std::size_t read(float* out, std::size_t frames) {
-    if (frames == 0) return 0;
-    const sf_count_t got = sf_readf_float(file, out, static_cast<sf_count_t>(frames));
-    if (got < 0 || (got == 0 && sf_error(file) != SF_ERR_NO_ERROR))
-      throw Error(info.path, std::string("read error (") + sf_strerror(file) + ")");
-    return static_cast<std::size_t>(got);
+    if (frames == 0 || ended) return 0;
+    for (;;) {
+      if (gap > 0) {
+        // the stretch a resync skipped, so what follows keeps its time in the file
+        const std::size_t n = static_cast<std::size_t>(std::min<std::int64_t>(gap, std::int64_t(frames)));
+        std::fill_n(out, n * std::size_t(info.channels), 0.0f);
+        gap -= std::int64_t(n);
+        position += std::int64_t(n);
+        return n;
+      }
+      const sf_count_t got = read_file(out, frames);
+      if (got > 0) {
+        // libFLAC skips a damaged frame and goes on; libsndfile flags the read
+        if (sf_error(file) != SF_ERR_NO_ERROR) {
+          read_error = sf_strerror(file);
+          note_damage();
+        }
+        const std::int64_t garbage = mpeg ? silence_garbage(out, std::size_t(got)) : 0;
+        position += got;
+        decoded += got - garbage;
+        retries = 0;
+        return static_cast<std::size_t>(got);
+      }
+      if (got < 0 || sf_error(file) != SF_ERR_NO_ERROR) {
+        read_error = sf_strerror(file);
+        note_damage();
+        if (++retries <= kMaxReadRetries) continue;
+      }
+      retries = 0;
+      if (resync(out)) continue;
+      finish();
+      return 0;
+    }
+  }
+
+  sf_count_t read_file(float* out, std::size_t frames) {
+    if (!mpeg) return sf_readf_float(file, out, static_cast<sf_count_t>(frames));
+    sf_count_t got = 0;
+    {
+      detail::QuietStderr quiet(mpg123_said);
+      got = sf_readf_float(file, out, static_cast<sf_count_t>(frames));
+    }
+    take_mpg123_lines();
+    return got;
+  }
+
+  // What libmpg123 wrote while decoding: its complaints are the only sign of
+  // frames it skipped and carried on after (the timeline shrinks by them).
+  void take_mpg123_lines() {
+    struct stat st {};
+    if (mpg123_said < 0 || ::fstat(mpg123_said, &st) != 0 || st.st_size == 0) return;
+    std::string said(static_cast<std::size_t>(std::min<off_t>(st.st_size, kMaxCaughtBytes)), '\0');
+    said.resize(std::size_t(std::max<ssize_t>(::pread(mpg123_said, said.data(), said.size(), 0), 0)));
+    if (::ftruncate(mpg123_said, 0) != 0 || ::lseek(mpg123_said, 0, SEEK_SET) != 0) {
+      ::close(mpg123_said);  // cannot empty it: stop catching rather than pile up
+      mpg123_said = -1;
+    }
+    std::string others;  // as written, a progress line's '\r' and all
+    for (std::size_t at = 0; at < said.size();) {
+      const std::size_t end = std::min(said.find('\n', at), said.size() - 1) + 1;
+      const std::string_view line(said.data() + at, end - at);
+      if (is_mpg123_line(line)) {
+        note_damage();
+      } else {
+        others += line;
+      }
+      at = end;
+    }
+    for (std::size_t done = 0; done < others.size();) {
+      const ssize_t n = ::write(2, others.data() + done, others.size() - done);
+      if (n <= 0 && errno != EINTR) break;
+      if (n > 0) done += std::size_t(n);
+    }
+  }
+
+  // No checksum guards an MP3's audio, and a damaged frame can decode to
+  // values far outside +-1 (1e3-1e6 seen), or NaN: silenced with a frame's
+  // margin either side, and counted as missing, like what a resync skips. The
+  // samples a file stores are its own: those meet the range check after
+  // mixing (MonoConverter) instead. Returns the frames silenced.
+  std::int64_t silence_garbage(float* out, std::size_t frames) {
+    const std::size_t ch = std::size_t(info.channels);
+    std::size_t first = frames, last = 0;
+    for (std::size_t i = 0; i < frames * ch; ++i) {
+      if (std::abs(out[i]) <= kMaxSampleMagnitude) continue;  // NaN fails it too
+      first = std::min(first, i / ch);
+      last = i / ch;
+    }
+    if (first == frames) return 0;
+    note_damage();
+    const std::size_t lo = first > kMpegFrameFrames ? first - kMpegFrameFrames : 0;
+    const std::size_t hi = std::min(frames, last + 1 + kMpegFrameFrames);
+    std::fill(out + lo * ch, out + hi * ch, 0.0f);
+    return std::int64_t(hi - lo);
+  }
+
+  void note_damage() {
+    if (damage_at) return;
+    damage_at = position;
+    decoded_at_damage = decoded;
+  }
+
+  // Decoding stopped short of the length the header gives: reopen the file
+  // and seek a little past the stop, further each time nothing decodes there.
+  // Only where the length is known (or damage was seen: a guessed MP3 length
+  // is no reason to look further) and the file can be reopened.
+  bool resync(float* probe) {
+    if (!regular || position >= info.frames || !(exact_length || damage_at)) return false;
+    std::int64_t step = std::max<std::int64_t>(1, std::llround(kResyncStepS * info.sample_rate));
+    for (int fruitless = 0; fruitless < kMaxFruitlessResyncs && resyncs < kMaxResyncs; ++fruitless, step *= 2) {
+      const std::int64_t target = position + step;
+      if (target >= info.frames) return false;
+      ++resyncs;
+      if (!reopen()) return false;
+      sf_count_t at = -1;
+      bool audio = false;
+      {
+        // seeking parses the damaged frames, with libmpg123's complaints
+        detail::QuietStderr quiet;
+        at = sf_seek(file, target, SEEK_SET);
+        // one frame read shows there is audio; the seek back hands it out in order
+        audio = at >= position && sf_readf_float(file, probe, 1) == 1 && sf_seek(file, at, SEEK_SET) == at;
+      }
+      if (audio) {
+        note_damage();
+        gap = at - position;
+        return true;
+      }
+    }
+    return false;
+  }
+
+  bool reopen() {
+    sf_close(file);
+    SF_INFO sfi{};
+    {
+      detail::QuietStderr quiet;
+      file = sf_open(info.path.c_str(), SFM_READ, &sfi);
+    }
+    if (file && sfi.channels == info.channels && sfi.samplerate == info.sample_rate) return true;
+    if (file) sf_close(file);  // not the file it was: nothing more to read from it
+    file = nullptr;
+    return false;
+  }
+
+  // The end: say what was lost (a warning) or, when too little could be
+  // read, refuse the file.
+  void finish() {
+    ended = true;
+    const int rate = info.sample_rate;
+    const std::string got = seconds(decoded, rate);
+    std::string reason;
+    if (!read_error.empty() && !mpeg) {
+      // "Error : flac decoder lost sync." -> "flac decoder lost sync"
+      reason = read_error.starts_with("Error : ") ? read_error.substr(8) : read_error;
+      if (reason.ends_with('.')) reason.pop_back();
+      reason = " (" + reason + ")";
+    }
+    if (decoded == 0) {
+      if (length_unknown && !damage_at) fail("no audio frames");
+      if (!damage_at) fail("truncated: the header promises audio, the file holds none");
+      fail("truncated or damaged: the header promises audio, none of it decodes" + reason);
+    }
+    if (length_unknown) {
+      if (regular)  // a file, unlike a stream, has an end to read its length from
+        util::warn(info.path + ": the file does not give its length (its end cut or damaged?)" + reason +
+                   "; analysing the " + got + " s that decode");
+      return;
+    }
+    const bool guess = mpeg && !exact_length;
+    if (!regular || guess) {
+      // How much is missing cannot be told: a stream's length is not
+      // checked, and libmpg123's guess from the file's size can be off by a
+      // factor of two either way.
+      if (damage_at) {
+        util::warn(info.path + ": damaged: the decoder skipped unreadable data from " + seconds(*damage_at, rate) +
+                   " s on" + reason + " (how much is unknown: " +
+                   (regular ? "the MP3 gives no exact length" : "not a regular file") + "); analysing the rest");
+      } else if (regular && position >= info.frames) {
+        // libsndfile reads no further than the length it was given; ending
+        // exactly there says the guess, not the file, ended it.
+        util::warn(info.path + ": no exact length (no Xing/Info tag): libsndfile stops at its guess of " +
+                   seconds(info.frames, rate) + " s from the file's size, and the file may hold more; analysing that");
+      }
+      return;
+    }
+    // built only for a message: the clean end allocates nothing (MonoStream::next)
+    const auto of = [&] { return "of the " + seconds(info.frames, rate) + " s of audio the header promises"; };
+    const std::int64_t missing = info.frames - decoded;
+    const bool intact = double(missing) <= kLengthToleranceS * rate;
+    const bool cut = !damage_at || decoded == decoded_at_damage;  // nothing decoded after the stop
+    if (cut && double(decoded) < kMinHeldFraction * double(info.frames))
+      fail("truncated: only " + got + " s " + of() + " can be read" + reason);
+    if (!cut && double(missing) > kMaxMissingFraction * double(info.frames))
+      fail("damaged: " + seconds(missing, rate) + " s " + of() + " cannot be decoded" + reason +
+           "; too little is left to analyse");
+    if (!damage_at) {
+      if (!intact)
+        util::warn(info.path + ": truncated: the header promises " + seconds(info.frames, rate) +
+                   " s of audio, the file holds " + got + " s; analysing that");
+      return;
+    }
+    const std::string from = seconds(*damage_at, rate);
+    if (cut) {
+      util::warn(info.path + ": truncated or damaged from " + from + " s on" + reason + ": " + got + " s " + of() +
+                 " decodes; analysing that");
+    } else if (intact) {
+      util::warn(info.path + ": damaged: the decoder skipped unreadable data from " + from + " s on" + reason +
+                 ", the length is intact; analysing it as decoded");
+    } else {
+      util::warn(info.path + ": damaged: unreadable data from " + from + " s on" + reason + "; " +
+                 seconds(missing, rate) + " s " + of() + " is missing or silence; analysing the rest");
+    }
   }
 };
 

@@ -2,6 +2,8 @@
 // time from a live source, and for MonoStream's decoded blocks from a file.
 #include <samplerate.h>
 
+#include <algorithm>
+#include <charconv>
 #include <cmath>
 
 #include "robodance/audio/decoder.hpp"
@@ -13,6 +15,13 @@
 namespace robodance::audio {
 namespace {
 SRC_STATE* state(void* p) { return static_cast<SRC_STATE*>(p); }
+
+// "1e+30", "2.5e+03", "1.2e+03"
+std::string short_number(double x) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, 3);
+  return r.ec == std::errc{} ? std::string(buf, r.ptr) : std::string("?");
+}
 }  // namespace
 
 MonoConverter::MonoConverter(std::string name, int in_rate, int channels, int out_rate, std::size_t max_frames)
@@ -53,12 +62,21 @@ std::span<const float> MonoConverter::push(std::span<const float> interleaved) {
         throw Error(name_, "NaN or infinite samples at " +
                                util::fixed(double(frames_in_ + std::int64_t(f)) / in_rate_) + " s");
       }
+      if (std::abs(frame[c]) > kMaxSampleMagnitude) out_of_range(interleaved, f);
       sum += frame[c];
     }
     mono_[f] = sum * scale;
   }
   frames_in_ += std::int64_t(n);
   return resample(n, false);
+}
+
+void MonoConverter::out_of_range(std::span<const float> interleaved, std::size_t frame) const {
+  float peak = 0.0f;
+  for (const float x : interleaved.subspan(frame * std::size_t(channels_)))
+    if (std::isfinite(x)) peak = std::max(peak, std::abs(x));
+  throw Error(name_, "sample values out of range at " + util::fixed(double(frames_in_ + std::int64_t(frame)) / in_rate_) +
+                         " s (up to " + short_number(peak) + "; audio is within +-1)");
 }
 
 std::span<const float> MonoConverter::push_silence(std::size_t frames) {

@@ -9,7 +9,7 @@
 
 namespace robodance::audio {
 
-// The mixing, NaN check and resampling are MonoConverter's (live_input.hpp),
+// The mixing, sample checks and resampling are MonoConverter's (live_input.hpp),
 // fed one decoded block at a time.
 struct MonoStream::Impl {
   StreamConfig cfg;

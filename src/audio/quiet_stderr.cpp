@@ -13,12 +13,12 @@ std::mutex& stderr_mutex() {
 }
 }  // namespace
 
-QuietStderr::QuietStderr() : lock_(stderr_mutex()) {
+QuietStderr::QuietStderr(int into) : lock_(stderr_mutex()) {
   std::fflush(stderr);
   saved_ = ::dup(2);
-  const int null = ::open("/dev/null", O_WRONLY);
-  if (saved_ >= 0 && null >= 0) ::dup2(null, 2);
-  if (null >= 0) ::close(null);
+  const int sink = into >= 0 ? into : ::open("/dev/null", O_WRONLY);
+  if (saved_ >= 0 && sink >= 0) ::dup2(sink, 2);
+  if (sink >= 0 && sink != into) ::close(sink);
 }
 
 QuietStderr::~QuietStderr() {

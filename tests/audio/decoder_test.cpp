@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -376,6 +377,257 @@ TEST(DecoderErrors, UnreadableFile) {
     GTEST_SKIP() << "running with permission to read anything (root?)";
   }
   expect_error(path, "cannot open (Permission denied)");
+}
+
+// ---- damaged and cut files, samples out of range ----
+
+constexpr int kRate = 44100;
+
+// 440 Hz beeps, one every 0.5 s: every frame of a codec carries audio.
+std::vector<float> beeps(double seconds) {
+  std::vector<float> x = test::sine(440.0, 0.5, seconds, kRate);
+  for (std::size_t n = 0; n < x.size(); ++n) x[n] *= float(std::exp(-20.0 * std::fmod(double(n) / kRate, 0.5)));
+  return x;
+}
+
+// What reading a whole file gave: the frames, the warnings, the error, and
+// whatever reached stderr meanwhile (libmpg123 writes there).
+struct Watched {
+  std::size_t frames = 0;
+  std::vector<std::string> warnings;
+  std::string error, stderr_text;
+};
+Watched read_watched(const std::string& path) {
+  Watched w;
+  const std::string err_file = path + ".stderr";
+  std::fflush(stderr);
+  const int saved = ::dup(2);
+  const int fd = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  ::dup2(fd, 2);
+  const auto previous = util::set_warning_sink([&](std::string_view m) { w.warnings.emplace_back(m); });
+  try {
+    Decoder d(path);
+    std::vector<float> buf;
+    while (std::size_t n = d.read(buf, 4096)) w.frames += n;
+  } catch (const Error& e) {
+    w.error = e.what();
+  }
+  util::set_warning_sink(previous);
+  std::fflush(stderr);
+  ::dup2(saved, 2);
+  ::close(saved);
+  ::close(fd);
+  w.stderr_text = read_all(err_file);
+  return w;
+}
+
+bool can_write_mp3() { return test::sf_can_write(SF_FORMAT_MPEG | SF_FORMAT_MPEG_LAYER_III, kRate, 1); }
+
+// 3 s of beeps as libsndfile (LAME) writes an MP3: a Xing/Info tag in the
+// first frame gives the exact length.
+std::string mp3_bytes(const TempDir& dir, int bitrate_mode = SF_BITRATE_MODE_VARIABLE) {
+  const std::string path = dir.file("clean.mp3");
+  SF_INFO info{};
+  info.samplerate = kRate;
+  info.channels = 1;
+  info.format = SF_FORMAT_MPEG | SF_FORMAT_MPEG_LAYER_III;
+  SNDFILE* f = sf_open(path.c_str(), SFM_WRITE, &info);
+  if (!f) throw std::runtime_error(path + ": " + sf_strerror(nullptr));
+  sf_command(f, SFC_SET_BITRATE_MODE, &bitrate_mode, sizeof bitrate_mode);
+  const auto x = beeps(3.0);
+  sf_writef_float(f, x.data(), sf_count_t(x.size()));
+  sf_close(f);
+  return read_all(path);
+}
+
+// The tag renamed: libmpg123 then guesses the length from the file's size
+// and the first frame's bitrate.
+std::string without_length_tag(std::string mp3) {
+  std::size_t at = mp3.find("Xing");
+  if (at == std::string::npos) at = mp3.find("Info");
+  if (at != std::string::npos) mp3[at + 3] = 'x';
+  return mp3;
+}
+
+// 400 bytes of 0xff at a fifth and at half of an MP3: libmpg123 resyncs to a
+// false frame header there and, at libsndfile's bidding, ends the stream
+// (libsndfile alone reads 0.4 s and 1.4 s of the 3 s). Reopened and sought
+// past the damage, all but a few frames read; one warning names the file,
+// and libmpg123's "[src/libmpg123/...] error:" lines stay off the terminal.
+TEST(DecoderDamage, ACorruptMp3IsReadPastTheDamageWithOneWarningAndNoLibraryChatter) {
+  if (!can_write_mp3()) GTEST_SKIP() << "this libsndfile cannot write MP3";
+  TempDir dir;
+  const std::string clean = mp3_bytes(dir);
+  for (const double where : {0.2, 0.5}) {
+    const std::string path = dir.file("damaged" + std::to_string(int(where * 10)) + ".mp3");
+    std::string bad = clean;
+    bad.replace(std::size_t(double(bad.size()) * where), 400, std::string(400, '\xff'));
+    test::write_bytes(path, bad);
+    const Watched w = read_watched(path);
+    EXPECT_EQ(w.error, "");
+    EXPECT_EQ(w.stderr_text, "");
+    ASSERT_EQ(w.warnings.size(), 1u) << where;
+    EXPECT_EQ(w.warnings[0].rfind(path + ": damaged: unreadable data from ", 0), 0u) << w.warnings[0];
+    EXPECT_NE(w.warnings[0].find(" s of the 3.0 s of audio the header promises is missing or silence; analysing the rest"),
+              std::string::npos) << w.warnings[0];
+    EXPECT_GT(double(w.frames) / kRate, 2.8) << where;
+  }
+}
+
+// Damage throughout (every 53rd byte flipped past the tag): what decodes is
+// a patchwork of scraps, refused rather than analysed.
+TEST(DecoderDamage, AnMp3DamagedThroughoutIsRefused) {
+  if (!can_write_mp3()) GTEST_SKIP() << "this libsndfile cannot write MP3";
+  TempDir dir;
+  std::string bad = mp3_bytes(dir);
+  for (std::size_t k = 1024; k < bad.size(); k += 53) bad[k] = char(~bad[k]);
+  const std::string path = dir.file("ruined.mp3");
+  test::write_bytes(path, bad);
+  const Watched w = read_watched(path);
+  EXPECT_EQ(w.error.rfind(path + ": damaged: ", 0), 0u) << w.error;
+  EXPECT_NE(w.error.find(" s of the 3.0 s of audio the header promises cannot be decoded; too little is left to analyse"),
+            std::string::npos) << w.error;
+  EXPECT_EQ(w.stderr_text, "");
+}
+
+// An MP3 cut short keeps its tag's length: the same warning as a cut WAV.
+TEST(DecoderDamage, ACutMp3WithALengthTagSaysSo) {
+  if (!can_write_mp3()) GTEST_SKIP() << "this libsndfile cannot write MP3";
+  TempDir dir;
+  const std::string path = dir.file("cut.mp3");
+  const std::string clean = mp3_bytes(dir);
+  test::write_bytes(path, clean.substr(0, clean.size() / 2));
+  const Watched w = read_watched(path);
+  EXPECT_EQ(w.error, "");
+  ASSERT_EQ(w.warnings.size(), 1u);
+  EXPECT_EQ(w.warnings[0].rfind(path + ": truncated: the header promises 3.0 s of audio, the file holds 1.", 0), 0u)
+      << w.warnings[0];
+  EXPECT_NEAR(double(w.frames) / kRate, 1.5, 0.3);
+}
+
+// What cannot be told. Without a length tag, libmpg123 guesses the length
+// from the file's size: a constant-bitrate MP3 cut in half guesses half and
+// reads as a shorter song, with no warning. A variable-bitrate one whose
+// first frame is denser than the rest guesses too little, and libsndfile
+// reads no further than the guess: that is said, as the file may hold more.
+TEST(DecoderDamage, WithoutALengthTagACutMp3CannotBeToldButAShortGuessIsSaid) {
+  if (!can_write_mp3()) GTEST_SKIP() << "this libsndfile cannot write MP3";
+  TempDir dir;
+  const std::string cbr = without_length_tag(mp3_bytes(dir, SF_BITRATE_MODE_CONSTANT));
+  const std::string cut = dir.file("cut_cbr.mp3");
+  test::write_bytes(cut, cbr.substr(0, cbr.size() / 2));
+  const Watched c = read_watched(cut);
+  EXPECT_EQ(c.error, "");
+  EXPECT_TRUE(c.warnings.empty()) << c.warnings.at(0);
+  EXPECT_NEAR(double(c.frames) / kRate, 1.5, 0.1);
+
+  const std::string vbr = dir.file("vbr.mp3");
+  test::write_bytes(vbr, without_length_tag(mp3_bytes(dir)));
+  const Watched v = read_watched(vbr);
+  EXPECT_EQ(v.error, "");
+  ASSERT_EQ(v.warnings.size(), 1u);
+  EXPECT_EQ(v.warnings[0].rfind(vbr + ": no exact length (no Xing/Info tag): libsndfile stops at its guess of ", 0), 0u)
+      << v.warnings[0];
+  EXPECT_LT(double(v.frames) / kRate, 2.5);
+}
+
+// 3 s of beeps as FLAC, and where its audio frames start.
+std::string flac_bytes(const TempDir& dir, std::size_t* audio_at) {
+  const std::string path = dir.file("clean.flac");
+  test::sf_write_file(path, beeps(3.0), kRate, 1, SF_FORMAT_FLAC | SF_FORMAT_PCM_16);
+  const std::string b = read_all(path);
+  // "fLaC", then metadata blocks: a flag byte (0x80: the last) and a 24-bit size
+  std::size_t at = 4;
+  for (bool last = false; !last && at + 4 <= b.size();) {
+    last = (std::uint8_t(b[at]) & 0x80) != 0;
+    at += 4 + (std::size_t(std::uint8_t(b[at + 1])) << 16 | std::size_t(std::uint8_t(b[at + 2])) << 8 |
+               std::size_t(std::uint8_t(b[at + 3])));
+  }
+  *audio_at = at;
+  return b;
+}
+
+// A FLAC that is nothing but its header: the WAV's error, not "digital
+// silence". Cut in half: the audio that is there, and a warning.
+TEST(DecoderDamage, ACutFlacIsTheSameErrorOrWarningAsACutWav) {
+  TempDir dir;
+  std::size_t audio_at = 0;
+  const std::string clean = flac_bytes(dir, &audio_at);
+  const std::string header = dir.file("header.flac");
+  test::write_bytes(header, clean.substr(0, audio_at));
+  expect_error(header, "truncated: the header promises audio, the file holds none");
+  // Cut inside the first frame, libFLAC says it lost sync: cut or damaged, no telling which.
+  test::write_bytes(header, clean.substr(0, audio_at + 10));
+  expect_error(header, "truncated or damaged: the header promises audio, none of it decodes");
+
+  const std::string half = dir.file("half.flac");
+  test::write_bytes(half, clean.substr(0, clean.size() / 2));
+  const Watched w = read_watched(half);
+  EXPECT_EQ(w.error, "");
+  ASSERT_EQ(w.warnings.size(), 1u);
+  EXPECT_EQ(w.warnings[0].rfind(half + ": truncated or damaged from 1.", 0), 0u) << w.warnings[0];
+  EXPECT_NE(w.warnings[0].find("of the 3.0 s of audio the header promises decodes; analysing that"), std::string::npos)
+      << w.warnings[0];
+  EXPECT_NEAR(double(w.frames) / kRate, 1.5, 0.2);
+}
+
+// A damaged frame in the middle of a FLAC: libFLAC skips it and libsndfile
+// flags the read; the length stays whole, and that is said.
+TEST(DecoderDamage, ADamagedFlacFrameIsSaid) {
+  TempDir dir;
+  std::size_t audio_at = 0;
+  std::string bad = flac_bytes(dir, &audio_at);
+  bad.replace(bad.size() / 3, 400, std::string(400, '\xff'));
+  const std::string path = dir.file("damaged.flac");
+  test::write_bytes(path, bad);
+  const Watched w = read_watched(path);
+  EXPECT_EQ(w.error, "");
+  ASSERT_EQ(w.warnings.size(), 1u);
+  EXPECT_EQ(w.warnings[0].rfind(path + ": damaged: the decoder skipped unreadable data from ", 0), 0u) << w.warnings[0];
+  EXPECT_NE(w.warnings[0].find("(flac decoder lost sync), the length is intact"), std::string::npos) << w.warnings[0];
+  EXPECT_EQ(w.frames, std::size_t(3 * kRate));
+}
+
+// An Ogg cut inside a page: libsndfile cannot find the last page's length
+// and says "SF_COUNT_MAX frames", which callers sizing a buffer by it turned
+// into std::bad_alloc. Length 0 ("not known"), the audio that is there, and
+// a warning.
+TEST(DecoderDamage, ACutOggSaysItsLengthIsUnknownAndReadsWhatIsThere) {
+  if (!test::sf_can_write(SF_FORMAT_OGG | SF_FORMAT_VORBIS, kRate, 1)) GTEST_SKIP() << "no Vorbis encoder";
+  TempDir dir;
+  const std::string path = dir.file("cut.ogg");
+  // long enough for pages of audio past the codebooks (a page holds seconds here)
+  test::sf_write_file(path, beeps(10.0), kRate, 1, SF_FORMAT_OGG | SF_FORMAT_VORBIS);
+  fs::resize_file(path, fs::file_size(path) * 6 / 10);
+  EXPECT_EQ(Decoder(path).info().frames, 0);
+  const Watched w = read_watched(path);
+  EXPECT_EQ(w.error, "");
+  ASSERT_EQ(w.warnings.size(), 1u);
+  EXPECT_EQ(w.warnings[0].rfind(path + ": the file does not give its length (its end cut or damaged?); analysing the ", 0),
+            0u) << w.warnings[0];
+  EXPECT_GT(double(w.frames) / kRate, 2.0);
+  const auto previous = util::set_warning_sink([](std::string_view) {});
+  std::vector<float> mono;
+  EXPECT_NO_THROW(mono = load_mono(path));
+  util::set_warning_sink(previous);
+  EXPECT_EQ(mono.size(), w.frames);
+}
+
+// Float samples are stored as given: 1e30 or 1e12 (no audio, and past what
+// the spectra hold: a wrong tempo, or a non-finite spectrum) is refused with
+// the file named, as NaN is. A hot float master, and the bound itself, pass.
+TEST(DecoderErrors, SampleValuesFarOutsideTheAudioRangeAreRefused) {
+  TempDir dir;
+  const std::string path = dir.file("loud.wav");
+  for (const auto& [amp, shown] : {std::pair{1e30, "1e+30"}, std::pair{1e12, "1e+12"}}) {
+    write_wav(path, test::sine(441.0, amp, 0.1, kRate), kRate, 1, /*pcm16=*/false);  // peak at sample 25
+    EXPECT_EQ(test::error_of([&] { load_mono(path); }),
+              path + ": sample values out of range at 0.000 s (up to " + shown + "; audio is within +-1)");
+  }
+  for (const double amp : {8.0, kMaxSampleMagnitude}) {
+    write_wav(path, test::sine(441.0, amp, 0.1, kRate), kRate, 1, /*pcm16=*/false);
+    EXPECT_EQ(test::error_of([&] { load_mono(path); }), "") << amp;
+  }
 }
 
 }  // namespace

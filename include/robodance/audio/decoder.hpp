@@ -27,12 +27,21 @@ namespace robodance::audio {
 inline constexpr int kMinSampleRate = 8000;
 inline constexpr int kMaxSampleRate = 192000;
 
+/// The largest sample magnitude accepted. Float audio is nominally within
+/// +-1 (integer formats are read scaled into it) and a hot float master peaks
+/// a few times over: 1e3 (+60 dB) passes any recording and refuses what is not
+/// audio, such as 16-bit values stored as floats or garbage. The analysis
+/// itself breaks far later (the learned method's features saturate from about
+/// 1e7, the spectrum overflows float from about 1e20).
+inline constexpr double kMaxSampleMagnitude = 1e3;
+
 /// What a file holds, as read from its header.
 struct Info {
   std::string path;
   int sample_rate = 0;        ///< [Hz], within kMinSampleRate..kMaxSampleRate
   int channels = 0;           ///< >= 1
-  std::int64_t frames = 0;    ///< per channel; may be an estimate for MP3
+  std::int64_t frames = 0;    ///< per channel; may be an estimate for MP3; 0 when the file does not
+                              ///< say (an Ogg cut short, a stream on a pipe)
   std::string format;         ///< the container: "wav", "flac", "ogg", "mp3", "aiff", ...
   std::string encoding;       ///< the samples: "pcm_u8", "pcm16", "pcm24", "pcm32", "float", "double",
                               ///< "vorbis", "opus", "mp3", ... ("other" when unnamed)
@@ -50,9 +59,29 @@ std::vector<std::string> supported_extensions();
 ///   "no such file", "is a directory", "cannot open (<strerror>)", "empty file",
 ///   "not an audio file libsndfile can read (<sf_strerror>)", "no audio frames",
 ///   "sample rate N Hz is outside 8..192 kHz", "no channels",
-///   and "read error (<sf_strerror>)" from read().
+///   and from read(), at the end of what can be read: "truncated: the header
+///   promises audio, the file holds none", "truncated or damaged: the header
+///   promises audio, none of it decodes (<reason>)", "truncated: only X s of
+///   the Y s of audio the header promises can be read" (under a tenth; not
+///   for WAV/AIFF, see below), "damaged: X s of the Y s ... cannot be
+///   decoded; too little is left to analyse" (over half missing).
 /// A truncated file (header promising more data than is there) reads the
-/// frames that are there.
+/// frames that are there and warns (util::warn, "PATH: truncated: ...;
+/// analysing that"). Past damage (a corrupt MP3 frame, a FLAC frame out of
+/// sync) read() goes on where the decoder can: libmpg123's own resync, else
+/// the file reopened and sought a little further, the skipped stretch handed
+/// out as silence so later audio keeps its time (to within the frames
+/// libmpg123 dropped); MP3 frames that decode to values beyond
+/// kMaxSampleMagnitude are silenced too. It then warns "PATH: damaged: ...",
+/// with how much is missing where the length is known.
+/// What cannot be told: an MP3 without a Xing/Info/VBRI tag has only a length
+/// guessed from its size, so one cut short, or damage libmpg123 passes over
+/// silently, reads as a shorter file (likewise a pipe); when reading ends
+/// exactly at the guess, libsndfile may have stopped short of the file, and
+/// read() warns "PATH: no exact length (no Xing/Info tag): ...". A file whose
+/// length libsndfile cannot find (an Ogg cut inside a page) has frames 0 and
+/// warns "PATH: the file does not give its length ...".
+/// libmpg123's own stderr lines are kept off the terminal.
 class Decoder {
  public:
   explicit Decoder(const std::string& path);
@@ -91,7 +120,9 @@ struct StreamConfig {
 /// a fraction of SRC_SINC_BEST_QUALITY's cost; the resampler is skipped when
 /// the file already has the analysis rate).
 /// Checks every input sample: NaN or infinite input throws
-/// Error("PATH: NaN or infinite samples at 12.345 s") (time in the file).
+/// Error("PATH: NaN or infinite samples at 12.345 s") (time in the file), and
+/// beyond kMaxSampleMagnitude Error("PATH: sample values out of range at
+/// 12.345 s (up to 1e+30; audio is within +-1)").
 /// All buffers are allocated in the constructor; next() allocates nothing.
 class MonoStream {
  public:

@@ -10,7 +10,7 @@
 ///     device, for tests and demos).
 ///
 ///   source frames (interleaved, any rate / channels)
-///     -> MonoConverter (mean of the channels, NaN check, libsamplerate)
+///     -> MonoConverter (mean of the channels, NaN and range check, libsamplerate)
 ///     -> LiveSource::next(): mono blocks at LiveConfig::sample_rate
 ///
 /// A device and a file at real speed are *push* sources: a producer (the
@@ -92,7 +92,7 @@ struct LiveStats {
   std::int64_t device_overflows = 0; ///< the device's own "input overflow" reports
 };
 
-/// Channel mix (mean) -> NaN check -> resampling (libsamplerate
+/// Channel mix (mean) -> NaN and range check -> resampling (libsamplerate
 /// SRC_SINC_MEDIUM_QUALITY, skipped when the rates match): the conversion
 /// MonoStream does for files, for blocks that arrive one by one. All buffers
 /// are allocated in the constructor; push() allocates nothing.
@@ -107,7 +107,9 @@ class MonoConverter {
   /// Converts interleaved frames (size a multiple of channels, at most
   /// max_frames frames). The span is valid until the next call; it may be
   /// empty while the resampler fills. Throws Error("NAME: NaN or infinite
-  /// samples at 1.234 s") (time since the stream started).
+  /// samples at 1.234 s") (time since the stream started), and
+  /// Error("NAME: sample values out of range at 1.234 s (up to 1e+30; audio
+  /// is within +-1)") beyond kMaxSampleMagnitude.
   std::span<const float> push(std::span<const float> interleaved);
   /// The same for `frames` (<= max_frames) frames of silence (lost audio).
   std::span<const float> push_silence(std::size_t frames);
@@ -117,6 +119,7 @@ class MonoConverter {
 
  private:
   std::span<const float> resample(std::size_t frames, bool end);
+  [[noreturn]] void out_of_range(std::span<const float> interleaved, std::size_t frame) const;
 
   std::string name_;
   int in_rate_, channels_;

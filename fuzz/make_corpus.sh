@@ -65,7 +65,7 @@ json.dump(t2, open(f'{c}/qtable_json/values_only.json', 'w'), indent=1)
 # A choreography as write_choreography() writes it.
 moves = [{"start": 0.5, "end": 1.0, "from": "home", "to": "arms_up", "reward": 2},
          {"start": 1.0, "end": 1.5, "from": "arms_up", "to": "robot", "reward": 1},
-         {"start": 1.5, "end": 2.0, "from": "robot", "to": "robot", "reward": 0, "held": True, "fault": "collision"}]
+         {"start": 1.5, "end": 2.0, "from": "robot", "to": "robot", "reward": -1, "held": True, "fault": "collision"}]
 with open(f'{c}/choreography/dance.json', 'w') as f:
     f.write('{\n  "bpm": 120,\n  "beats_per_move": 1,\n  "moves": [\n    ' + ',\n    '.join(json.dumps(m) for m in moves) + '\n  ],\n')
     f.write('  "policy": "greedy",\n  "poses": ["home", "arms_up", "robot"],\n  "duration": 2.5,\n  "backend": "kinematic",\n'
@@ -73,9 +73,11 @@ with open(f'{c}/choreography/dance.json', 'w') as f:
 json.dump({"bpm": 90.5, "beats_per_move": 2, "moves": [moves[0]]}, open(f'{c}/choreography/minimal.json', 'w'))
 # A live session log (JSON Lines) as LiveLogWriter writes it, and one cut off.
 q = [0, -0.55, 0, 0.75, 0, 1.26, 0, 0, -0.55, 0, 0.75, 0, 1.26, 0]
+up = [0.2, -1.45, 0, 0.1, 0, 0.3, 0, -0.2, -1.45, 0, 0.1, 0, 0.3, 0]   # every pose a move names is in the header
 lines = [
   {"session": {"version": "0.1.0", "input": "stdin", "sample_rate": 44100, "backend": "kinematic",
-               "beats_per_move": 2, "started": 1766000000.0, "poses": [{"name": "home", "q": q}]}},
+               "beats_per_move": 2, "started": 1766000000.0,
+               "poses": [{"name": "home", "q": q}, {"name": "arms_up", "q": up}]}},
   {"beat": 0.512, "bpm": 120.0, "confidence": 0.8},
   {"tempo": 120.0, "from": 0.0, "at": 0.512, "state": "context", "meter": 4},
   {"move": 0, "start": 1.012, "duration": 1.0, "on_beat": 1.012, "bpm": 120.0, "band": 2, "from": "home",

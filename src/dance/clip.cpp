@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <string>
 
 #include "robodance/audio/decoder.hpp"
 #include "robodance/error.hpp"
@@ -12,6 +14,7 @@ namespace robodance::dance {
 
 MotionClip clip_moves(const Choreography& c) {
   MotionClip clip;
+  clip.source = c.source;
   clip.bpm = c.bpm;
   clip.beats_per_move = std::max(1, c.beats_per_move);
   clip.duration_s = c.duration_s;
@@ -83,6 +86,21 @@ std::vector<float> audio_envelope(const std::string& path, double rate_hz) {
   if (peak > 0.0f)
     for (float& e : env) e /= peak;
   return env;
+}
+
+void check_motion(const MotionClip& clip, const robot::Model& model) {
+  const std::string source = clip.source.empty() ? std::string("video") : clip.source;
+  for (const robot::JointSample& s : clip.motion) {
+    bool ok = s.q.size() == model.nq();
+    for (int i = 0; ok && i < model.nq(); ++i) {
+      const robot::JointLimits& l = model.limits(i);
+      ok = s.q[i] >= l.lower - kMotionLimitSlack_rad && s.q[i] <= l.upper + kMotionLimitSlack_rad;  // false for NaN
+    }
+    if (ok) continue;  // only a bad sample pays for the message
+    char at[64];
+    std::snprintf(at, sizeof at, ": the motion at %.3f s", s.t_s);
+    model.check_within_limits(s.q, source + at + " (the " + model.name + " model)", kMotionLimitSlack_rad);
+  }
 }
 
 robot::JointVector joints_at(const MotionClip& clip, Seconds t_s) {

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "robodance/error.hpp"
+#include "robodance/learn/move.hpp"
 #include "robodance/util/atomic_file.hpp"
 #include "robodance/util/check.hpp"
 
@@ -44,6 +45,22 @@ double get_number(const ojson& j, const char* key, const std::string& where) {
 std::string get_string(const ojson& j, const char* key, const std::string& where) {
   if (!j.contains(key) || !j[key].is_string()) throw Error(where, std::string("no string \"") + key + "\"");
   return j[key].get<std::string>();
+}
+
+std::string text_of(double v) {  // a value in an error, as the file spelled it (finite: JSON has no other)
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+// The rewards the dance can give a move (learn::reward_of): the paper's +2
+// (both arms on the pose at the deadline), +1 (one arm), and -1 for
+// neither, a contact, a fault or a held move.
+bool is_reward(double r) {
+  using learn::Outcome;
+  for (Outcome o : {Outcome::both, Outcome::one, Outcome::neither})
+    if (r == learn::reward_of(o)) return true;
+  return false;
 }
 
 }  // namespace
@@ -92,23 +109,46 @@ Choreography parse_choreography(const std::string& text, const std::string& path
   }
   if (!j.is_object()) throw Error(path, "not a choreography (expected a JSON object)");
   Choreography c;
+  c.source = path;
   c.bpm = get_number(j, "bpm", path);
+  if (!(c.bpm > 0.0 && c.bpm <= kMaxTempo_bpm))
+    throw Error(path, "\"bpm\" must be above 0 and at most " + text_of(kMaxTempo_bpm) + ", got " + text_of(c.bpm));
   const double bpm_beats = get_number(j, "beats_per_move", path);
   // The upper bound: int(2e13) would be undefined behaviour.
   if (bpm_beats != std::floor(bpm_beats) || bpm_beats < 1 || bpm_beats > 1e6)
     throw Error(path, "\"beats_per_move\" must be a whole number from 1 to 1000000");
   c.beats_per_move = int(bpm_beats);
-  if (j.contains("policy") && j["policy"].is_string()) c.policy = parse_policy(j["policy"].get<std::string>());
-  if (j.contains("duration") && j["duration"].is_number()) c.duration_s = j["duration"].get<double>();
+  if (j.contains("policy") && j["policy"].is_string()) {
+    try {
+      c.policy = parse_policy(j["policy"].get<std::string>());
+    } catch (const Error& e) {
+      throw Error(path, e.what());  // the file first, as every error of the file
+    }
+  }
+  if (j.contains("duration")) {
+    // The video's length when it is there: bounded like the moves.
+    c.duration_s = get_number(j, "duration", path);
+    if (!(c.duration_s >= 0.0 && c.duration_s <= kMaxDanceLength_s))
+      throw Error(path, "\"duration\" must be from 0 to " + text_of(kMaxDanceLength_s) + " s (24 h), got " +
+                            text_of(c.duration_s));
+  }
   if (j.contains("backend") && j["backend"].is_string()) c.backend = j["backend"].get<std::string>();
-  if (j.contains("poses") && j["poses"].is_array())
-    for (const ojson& p : j["poses"])
-      if (p.is_string()) c.pose_names.push_back(p.get<std::string>());
+  if (j.contains("poses")) {
+    if (!j["poses"].is_array()) throw Error(path, "\"poses\" must be a list of pose names");
+    for (const ojson& p : j["poses"]) {
+      if (!p.is_string()) throw Error(path, "\"poses\" must be a list of pose names, not " + p.dump());
+      c.pose_names.push_back(p.get<std::string>());
+    }
+  }
   if (!j.contains("moves") || !j["moves"].is_array()) throw Error(path, "no \"moves\" list");
-  auto index_of = [&](const std::string& name) {
+  // The writer lists every pose of the set danced, so a move may name only
+  // those; a file without "poses" has its names collected as they come.
+  const bool listed = !c.pose_names.empty();
+  auto index_of = [&](const std::string& name, const char* key, const std::string& where) {
     for (std::size_t i = 0; i < c.pose_names.size(); ++i)
       if (c.pose_names[i] == name) return int(i);
-    c.pose_names.push_back(name);  // a file without "poses": collect them as they come
+    if (listed) throw Error(where, std::string("\"") + key + "\" pose '" + name + "' is not in the file's \"poses\"");
+    c.pose_names.push_back(name);
     return int(c.pose_names.size()) - 1;
   };
   for (std::size_t i = 0; i < j["moves"].size(); ++i) {
@@ -121,14 +161,39 @@ Choreography parse_choreography(const std::string& text, const std::string& path
     d.from_name = get_string(m, "from", where);
     d.to_name = get_string(m, "to", where);
     d.reward = get_number(m, "reward", where);
+    if (d.start_s < 0.0)
+      throw Error(where, "\"start\" must be at least 0 s (times are from the start of the track), got " +
+                             text_of(d.start_s));
     if (!(d.end_s > d.start_s)) throw Error(where, "ends before it starts");
+    if (d.end_s > kMaxDanceLength_s)
+      throw Error(where,
+                  "\"end\" must be at most " + text_of(kMaxDanceLength_s) + " s (24 h), got " + text_of(d.end_s));
     if (!c.moves.empty() && d.start_s < c.moves.back().end_s - 1e-9) throw Error(where, "starts before the previous move ends");
-    d.from = index_of(d.from_name);
-    d.to = index_of(d.to_name);
+    if (!is_reward(d.reward))
+      throw Error(where, "\"reward\" must be 2, 1 or -1 (the paper's), got " + text_of(d.reward));
+    d.from = index_of(d.from_name, "from", where);
+    d.to = index_of(d.to_name, "to", where);
     if (m.contains("held") && !m["held"].is_boolean()) throw Error(where, "\"held\" must be true or false");
     if (m.contains("fault") && !m["fault"].is_string()) throw Error(where, "\"fault\" must be a string");
     d.held = m.value("held", false);
     d.fault = m.value("fault", std::string());
+    // A held move leaves the arms where they are and scores as a refusal.
+    if (d.held && d.to != d.from) throw Error(where, "a held move stays put: \"to\" must be its \"from\"");
+    if (d.held && d.reward != learn::reward_of(learn::Outcome::refused))
+      throw Error(where, "a held move's \"reward\" is -1, got " + text_of(d.reward));
+    // A move starts from the pose nearest the arms (choreograph()). A hold
+    // leaves them where they were; a +2 without a fault leaves both arms
+    // within the reach tolerance (0.05 rad) of its pose, nearer to it than to
+    // any other of a set whose poses are over twice that apart (the shipped
+    // ones: 0.5 rad at least). After a +1, a -1 or a fault the arms fell
+    // short and may be nearest any pose: no chain to check.
+    if (!c.moves.empty()) {
+      const DanceMove& prev = c.moves.back();
+      const bool arrived = prev.held || (prev.reward == learn::reward_of(learn::Outcome::both) && prev.fault.empty());
+      if (arrived && d.from != prev.to)
+        throw Error(where, "\"from\" is '" + d.from_name + "', but the previous move left the arms on '" +
+                               prev.to_name + "' (" + (prev.held ? "it held" : "it earned +2") + ")");
+    }
     d.outcome = d.held ? learn::Outcome::refused
                 : d.reward >= 2.0 ? learn::Outcome::both
                 : d.reward >= 1.0 ? learn::Outcome::one

@@ -1,7 +1,9 @@
 // The live session's events as lines: on the console (text or JSON) and in
 // the session log (JSON Lines, appended and flushed per event), and the log
 // read back.
+#include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <climits>
 #include <cstdint>
 #include <cmath>
@@ -16,6 +18,7 @@
 #include "robodance/dance/clip.hpp"
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
+#include "robodance/learn/move.hpp"
 #include "robodance/util/warning.hpp"
 
 namespace robodance::dance {
@@ -40,10 +43,83 @@ Json joints(const robot::JointVector& q, double unit) {
   return a;
 }
 
-robot::JointVector joints_of(const Json& a) {
-  robot::JointVector q(Eigen::Index(a.size()));
-  for (std::size_t i = 0; i < a.size(); ++i) q[Eigen::Index(i)] = a[i].get<double>();
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+std::string text_of(double v) {  // a value in an error, as the file spelled it
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+std::string quoted(const char* key) { return std::string("\"") + key + "\""; }
+
+// A number of the log, finite (a JSON 1e400 reads as infinity). Absent: the
+// fallback, or an error when there is none.
+double real(const Json& j, const char* key, const std::string& where, std::optional<double> fallback = std::nullopt) {
+  if (!j.contains(key)) {
+    if (fallback) return *fallback;
+    throw Error(where, "no " + quoted(key));
+  }
+  const Json& v = j[key];
+  if (!v.is_number() || !std::isfinite(v.get<double>())) throw Error(where, quoted(key) + " is not a finite number");
+  return v.get<double>();
+}
+
+// A time of the session [s]: from its start to at most a day later.
+double stream_time(const Json& j, const char* key, const std::string& where,
+                   std::optional<double> fallback = std::nullopt) {
+  const double t = real(j, key, where, fallback);
+  if (!(t >= 0.0 && t <= kMaxDanceLength_s))
+    throw Error(where,
+                quoted(key) + " must be from 0 to " + text_of(kMaxDanceLength_s) + " s (24 h), got " + text_of(t));
+  return t;
+}
+
+// A tempo of the log [BPM]: 0 only where the log means "unknown".
+double tempo(const Json& j, const char* key, const std::string& where, bool may_be_zero,
+             std::optional<double> fallback = std::nullopt) {
+  const double bpm = real(j, key, where, fallback);
+  if (!((may_be_zero ? bpm >= 0.0 : bpm > 0.0) && bpm <= kMaxTempo_bpm))
+    throw Error(where, quoted(key) + " must be " + (may_be_zero ? "from 0" : "above 0") + " and at most " +
+                           text_of(kMaxTempo_bpm) + " BPM, got " + text_of(bpm));
+  return bpm;
+}
+
+// Joint angles [rad] of the session's robot: `count` of them (the header
+// poses'), none beyond a full turn. `first` skips a leading time.
+robot::JointVector joints_of(const Json& a, Eigen::Index count, const std::string& where, const std::string& what,
+                             std::size_t first = 0) {
+  if (!a.is_array()) throw Error(where, what + " is not a list of joint angles");
+  const Eigen::Index n = Eigen::Index(a.size()) - Eigen::Index(first);
+  if (n != count)
+    throw Error(where, what + " has " + std::to_string(std::max<Eigen::Index>(n, 0)) +
+                           (n == 1 ? " joint angle" : " joint angles") + "; the session's robot has " +
+                           std::to_string(count));
+  robot::JointVector q(count);
+  for (Eigen::Index i = 0; i < count; ++i) {
+    const Json& v = a[std::size_t(i) + first];
+    if (!v.is_number() || !(std::abs(v.get<double>()) <= kMaxJointAngle_rad))
+      throw Error(where, what + ": joint " + std::to_string(i) + " (counting from 0) is " +
+                             (v.is_number() ? text_of(v.get<double>()) : v.dump()) +
+                             ", not an angle within a full turn (" + fmt("%.4g", kMaxJointAngle_rad) +
+                             " rad) either way");
+    q[i] = v.get<double>();
+  }
   return q;
+}
+
+// The rewards the session can give a move (learn::reward_of): the paper's +2
+// (both arms on the pose at the deadline), +1 (one arm), -1 (neither, a
+// contact or a fault).
+bool is_reward(double r) {
+  using learn::Outcome;
+  for (Outcome o : {Outcome::both, Outcome::one, Outcome::neither})
+    if (r == learn::reward_of(o)) return true;
+  return false;
 }
 
 // A whole number of the log (a count, an index, a rate): nlohmann's get<int>()
@@ -60,12 +136,6 @@ int whole(const Json& j, const char* key, const std::string& where, std::optiona
                                             : false;
   if (!fits) throw Error(where, std::string("\"") + key + "\" is not a whole number of int's range");
   return int(v.get<std::int64_t>());
-}
-
-std::string fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
 }
 
 }  // namespace
@@ -264,6 +334,7 @@ LiveLog read_live_log(const std::string& path) {
 
 LiveLog parse_live_log(const std::string& content, const std::string& path) {
   LiveLog log;
+  log.source = path;
   std::vector<std::string> lines;
   {
     std::istringstream in(content);
@@ -297,36 +368,81 @@ LiveLog parse_live_log(const std::string& content, const std::string& path) {
         log.header.beats_per_move = whole(h, "beats_per_move", where, 4);
         if (log.header.beats_per_move < 1) throw Error(where, "beats_per_move must be >= 1");
         log.header.started_unix_s = h.value("started", 0.0);
-        for (const Json& p : h.value("poses", Json::array()))
-          log.header.poses.push_back({p.at("name").get<std::string>(), joints_of(p.at("q"))});
+        // Every pose has the robot's joint count: the first one's.
+        log.header.poses.clear();
+        for (const Json& p : h.value("poses", Json::array())) {
+          const std::string name = p.at("name").get<std::string>();
+          const Json& q = p.at("q");
+          if (!q.is_array() || q.empty()) throw Error(where, "pose '" + name + "' has no list of joint angles");
+          const Eigen::Index count =
+              log.header.poses.empty() ? Eigen::Index(q.size()) : log.header.poses.front().q.size();
+          log.header.poses.push_back({name, joints_of(q, count, where, "pose '" + name + "'")});
+        }
       } else if (j.contains("move")) {
         LiveMove m;
         m.index = whole(j, "move", where);
-        m.start_s = j.at("start").get<double>();
-        m.duration_s = j.at("duration").get<double>();
-        m.beat_s = j.value("on_beat", m.start_s);
-        m.bpm = j.value("bpm", 0.0);
+        const std::string at = where + ": move " + std::to_string(m.index);
+        m.start_s = stream_time(j, "start", at);
+        m.duration_s = real(j, "duration", at);
+        if (!(m.duration_s > 0.0)) throw Error(at, "\"duration\" must be above 0 s, got " + text_of(m.duration_s));
+        if (m.start_s + m.duration_s > kMaxDanceLength_s)
+          throw Error(at, "ends at " + text_of(m.start_s + m.duration_s) + " s, more than " +
+                              text_of(kMaxDanceLength_s) + " s (24 h) into the session");
+        m.beat_s = real(j, "on_beat", at, m.start_s);
+        if (j.contains("bpm")) m.bpm = tempo(j, "bpm", at, false);
         m.band = whole(j, "band", where, -1);
-        m.from_pose = j.value("from", "");
-        m.to_pose = j.value("to", "");
-        m.reward = j.value("reward", 0.0);
+        // The poses are the header's: their names, and their joint count is the robot's.
+        const std::vector<robot::Pose>& poses = log.header.poses;
+        auto pose_of = [&](const char* key, std::string& name) {
+          if (!j.contains(key) || !j[key].is_string()) throw Error(at, "no string " + quoted(key));
+          name = j[key].get<std::string>();
+          const auto it =
+              std::find_if(poses.begin(), poses.end(), [&](const robot::Pose& p) { return p.name == name; });
+          if (it == poses.end())
+            throw Error(at, quoted(key) + " pose '" + name + "' is not one of the session's " +
+                                std::to_string(poses.size()) + " poses");
+          return int(it - poses.begin());
+        };
+        m.from = pose_of("from", m.from_pose);
+        m.to = pose_of("to", m.to_pose);
+        m.reward = real(j, "reward", at);
+        if (!is_reward(m.reward))
+          throw Error(at, "\"reward\" must be 2, 1 or -1 (the paper's), got " + text_of(m.reward));
         if (j.contains("reached")) m.reached = {j["reached"].at(0).get<bool>(), j["reached"].at(1).get<bool>()};
-        m.scheduled_at_s = j.value("scheduled_at", 0.0);
+        m.scheduled_at_s = real(j, "scheduled_at", at, 0.0);
         m.fault = j.value("fault", "");
-        if (j.contains("target")) m.target = joints_of(j["target"]);
-        for (const Json& row : j.value("trace", Json::array())) {
+        // A move starts from the pose nearest the arms (LiveDancer). A +2
+        // without a fault leaves both arms within the reach tolerance (0.05
+        // rad) of its pose, nearer to it than to any other of a set whose
+        // poses are over twice that apart (the shipped ones: 0.5 rad at
+        // least). After a +1 or a -1 the arms fell short: no chain to check.
+        if (!log.moves.empty()) {
+          const LiveMove& prev = log.moves.back();
+          if (prev.reward == learn::reward_of(learn::Outcome::both) && prev.fault.empty() && m.from != prev.to)
+            throw Error(at, "\"from\" is '" + m.from_pose + "', but the previous move left the arms on '" +
+                                prev.to_pose + "' (it earned +2)");
+        }
+        const Eigen::Index count = poses.front().q.size();
+        if (j.contains("target")) m.target = joints_of(j["target"], count, at, "\"target\"");
+        const Json trace = j.value("trace", Json::array());
+        for (std::size_t k = 0; k < trace.size(); ++k) {
+          const Json& row = trace[k];
+          const std::string point = "trace point " + std::to_string(k);
+          if (!row.is_array() || row.empty()) throw Error(at, point + " is not a list [time, angles...]");
           robot::JointSample s;
-          s.t_s = row.at(0).get<double>();
-          s.q.resize(Eigen::Index(row.size()) - 1);
-          for (std::size_t i = 1; i < row.size(); ++i) s.q[Eigen::Index(i - 1)] = row[i].get<double>();
+          s.t_s = row[0].is_number() ? row[0].get<double>() : -1.0;
+          if (!(s.t_s >= 0.0 && s.t_s <= kMaxDanceLength_s))
+            throw Error(at, point + ": its time must be from 0 to " + text_of(kMaxDanceLength_s) + " s (24 h), got " +
+                                row[0].dump());
+          s.q = joints_of(row, count, at, point, 1);
           m.trace.push_back(std::move(s));
         }
         log.moves.push_back(std::move(m));
       } else if (j.contains("tempo")) {
         LiveTempo t;
-        t.bpm = j.at("tempo").get<double>();
-        t.from_bpm = j.value("from", 0.0);
-        t.at_s = j.value("at", 0.0);
+        t.bpm = tempo(j, "tempo", where, false);
+        t.from_bpm = tempo(j, "from", where, true, 0.0);
+        t.at_s = stream_time(j, "at", where, 0.0);
         t.state = j.value("state", "") == "context" ? beat::TrackerState::context : beat::TrackerState::general;
         t.meter = whole(j, "meter", where, 0);
         log.tempo.push_back(t);
@@ -343,9 +459,9 @@ LiveLog parse_live_log(const std::string& content, const std::string& path) {
       } else if (j.contains("warning")) {
         log.warnings.push_back(j.at("warning").get<std::string>());
       } else if (j.contains("end")) {
-        log.end_s = j.at("end").get<double>();
+        log.end_s = stream_time(j, "end", where);  // the video's length
       } else if (j.contains("beat")) {
-        log.beats.push_back({j.at("beat").get<double>(), j.value("bpm", 0.0), j.value("confidence", 0.0), 0.0});
+        log.beats.push_back({real(j, "beat", where), j.value("bpm", 0.0), j.value("confidence", 0.0), 0.0});
       } else {
         throw Error(where, "unknown event (first key '" + (j.empty() ? std::string() : j.begin().key()) + "')");
       }
@@ -358,6 +474,7 @@ LiveLog parse_live_log(const std::string& content, const std::string& path) {
 
 MotionClip motion_clip(const LiveLog& log) {
   MotionClip clip;
+  clip.source = log.source;
   for (const LiveBeat& b : log.beats) clip.beats_s.push_back(b.time_s);
   for (const LiveMove& m : log.moves) {
     for (const robot::JointSample& s : m.trace)

@@ -42,9 +42,15 @@ BarBeat bar_beat(const dance::MotionClip& clip, std::size_t index) {
 }
 
 Seconds clip_length(const dance::MotionClip& clip) {
-  if (clip.duration_s > 0.0) return clip.duration_s;
-  if (!clip.motion.empty()) return clip.motion.back().t_s;
-  return clip.beats_s.empty() ? 0.0 : clip.beats_s.back();
+  const Seconds length = clip.duration_s > 0.0  ? clip.duration_s
+                         : !clip.motion.empty() ? clip.motion.back().t_s
+                         : clip.beats_s.empty() ? 0.0
+                                                : clip.beats_s.back();
+  // The video is muxed with -shortest: frames past the music would be drawn
+  // for nothing (or, from a broken file, for hours).
+  if (!clip.envelope.empty() && clip.envelope_hz > 0.0)
+    return std::min(length, double(clip.envelope.size()) / clip.envelope_hz);
+  return length;
 }
 
 OverlayState overlay_at(const dance::MotionClip& clip, Seconds t, Seconds window_s) {

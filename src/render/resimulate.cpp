@@ -1,5 +1,6 @@
 #include <cstddef>
 #include <iterator>
+#include <string>
 
 #include "robodance/error.hpp"
 #include "robodance/learn/move.hpp"
@@ -10,14 +11,23 @@ namespace robodance::dance {
 MotionClip resimulate_clip(robot::MujocoBackend& sim, const Choreography& c, const robot::PoseSet& poses,
                            int start_pose, double record_hz) {
   if (start_pose < 0 || start_pose >= poses.size()) throw Error("video", "start pose out of range");
+  // A file's pose names meet the pose set only here: say which file and
+  // move, before any physics is spent.
+  for (std::size_t i = 0; i < c.moves.size(); ++i)
+    for (const std::string* name : {&c.moves[i].from_name, &c.moves[i].to_name})
+      if (poses.index_of(*name) < 0)
+        throw Error((c.source.empty() ? std::string("video") : c.source) + ": move " + std::to_string(i),
+                    "pose '" + *name + "' is not one of the " + std::to_string(poses.size()) +
+                        " poses the video is danced with");
   MotionClip clip = clip_moves(c);
   sim.set_recording(record_hz);
   sim.go_to(poses.poses[std::size_t(start_pose)].q);
   const robot::CommandConfig gate;
   robot::PathMemo paths(sim.model(), gate.collision);
   for (const DanceMove& m : c.moves) {
+    // The video ends with the track: a move starting after it is never shown.
+    if (c.duration_s > 0.0 && m.start_s >= c.duration_s) break;
     const int to = poses.index_of(m.to_name);
-    if (to < 0) throw Error("video", "pose '" + m.to_name + "' of the choreography is not in the pose set");
     if (m.held || m.start_s < sim.now() - 1e-9) continue;
     // From where the physics left the arms the path may touch: the gate
     // refuses it and the arms hold, as the dance would.

@@ -172,9 +172,17 @@ void render_video(const robot::MujocoBackend& sim, const MotionClip& clip, const
                   const std::string& mp4_path, const VideoConfig& cfg, const VideoProgress& progress) {
   render::check_config(cfg);
   if (clip.motion.empty()) throw Error(render::kWhat, "the clip has no recorded motion");
+  // Angles of another robot, or past its limits, would pose it wrongly without a word.
+  check_motion(clip, sim.model());
   if (!audio_path.empty() && !std::filesystem::is_regular_file(audio_path))
     throw Error(audio_path, "no such audio file");
-  const Seconds duration = clip.duration_s > 0.0 ? clip.duration_s : clip.motion.back().t_s;
+  const Seconds duration = render::clip_length(clip);
+  if (!(duration <= kMaxDanceLength_s)) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "the dance lasts %.6g s, more than %.6g s (24 h): not a dance to draw", duration,
+                  kMaxDanceLength_s);
+    throw Error(clip.source.empty() ? std::string(render::kWhat) : clip.source, buf);
+  }
   const long frames = std::max(1L, std::lround(duration * cfg.fps));
 
   // Ctrl-C from here on unwinds (the temp file goes, the old video stays).
@@ -214,6 +222,7 @@ void render_poster(const robot::MujocoBackend& sim, const MotionClip& clip, Seco
                    const VideoConfig& cfg) {
   render::check_config(cfg);
   if (clip.motion.empty()) throw Error(render::kWhat, "the clip has no recorded motion");
+  check_motion(clip, sim.model());
   util::AtomicFile probe(png_path);  // fail on an unwritable target before rendering
   render::Offscreen off(sim.mj_model(), cfg.width, cfg.height, cfg.gl);
   render::FrameContext fc{&sim, &clip, &cfg, render::clip_camera(sim, clip, double(cfg.width) / cfg.height), {}};

@@ -4,10 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "robodance/audio/decoder.hpp"
 #include "robodance/error.hpp"
+#include "robodance/robot/poses.hpp"
 #include "support/test_support.hpp"
 
 namespace robodance::dance {
@@ -25,6 +27,33 @@ TEST(VideoClipTest, JointsAndPoseAtInterpolate) {
   EXPECT_EQ(pose_at(clip, 1.5), "x");
   EXPECT_EQ(pose_at(clip, 2.0), "y");
   EXPECT_THROW(joints_at(MotionClip{}, 0.0), Error);
+}
+
+TEST(VideoClipTest, MotionIsCheckedAgainstTheRobotThatDrawsIt) {
+  const robot::Model model = robot::baxter();
+  const robot::PoseSet poses = robot::baxter_poses();
+  MotionClip clip;
+  clip.source = "session.jsonl";
+  clip.motion = {{0.0, poses.poses[0].q}, {0.5, poses.poses[1].q}};
+  EXPECT_NO_THROW(check_motion(clip, model));
+  // A joint count not the robot's would pose it from the wrong angles.
+  for (int n : {1, 3, 15}) {
+    clip.motion[1].q = robot::JointVector::Constant(n, 0.1);
+    EXPECT_EQ(test::error_of([&] { check_motion(clip, model); }),
+              "session.jsonl: the motion at 0.500 s (the " + model.name + " model): expected 14 joint angles, got " +
+                  std::to_string(n));
+  }
+  // An angle within a full turn but past the joint's limit.
+  clip.motion[1].q = poses.poses[1].q;
+  clip.motion[1].q[3] = model.limits(3).upper + 2.0 * kMotionLimitSlack_rad;
+  EXPECT_NE(test::error_of([&] { check_motion(clip, model); }).find("session.jsonl: the motion at 0.500 s"),
+            std::string::npos);
+  // Within the slack a physics simulator's soft limits allow.
+  clip.motion[1].q[3] = model.limits(3).upper + 0.5 * kMotionLimitSlack_rad;
+  EXPECT_NO_THROW(check_motion(clip, model));
+  clip.source.clear();
+  clip.motion[1].q[3] = 50.0;
+  EXPECT_EQ(test::error_of([&] { check_motion(clip, model); }).rfind("video: the motion at 0.500 s", 0), 0u);
 }
 
 TEST(VideoClipTest, NextPoseAndTempo) {

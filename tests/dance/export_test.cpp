@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "robodance/dance/clip.hpp"
 #include "robodance/error.hpp"
 #include "robodance/robot/kinematic_backend.hpp"
 #include "robot/small_model.hpp"
@@ -122,6 +123,103 @@ TEST(Export, ReaderRefusesWhatIsNotAChoreography) {
   const Choreography c = read_choreography(p);
   EXPECT_EQ(c.pose_names, (std::vector<std::string>{"a", "b"}));
   EXPECT_EQ(c.moves[0].to, 1);
+}
+
+// A choreography as `dance -o` writes one: a +2, a +1 (the arms fell short,
+// so the next move may start from any pose), a hold (-1, "to" is "from"),
+// then a +2 from where the hold left the arms.
+nlohmann::json a_choreography() {
+  return nlohmann::json::parse(R"({"bpm": 80, "beats_per_move": 4, "moves": [
+    {"start": 0.5, "end": 3.5, "from": "home", "to": "wave", "reward": 2},
+    {"start": 3.5, "end": 6.5, "from": "wave", "to": "up", "reward": 1},
+    {"start": 6.5, "end": 9.5, "from": "home", "to": "home", "reward": -1, "held": true},
+    {"start": 9.5, "end": 12.5, "from": "home", "to": "wave", "reward": 2, "fault": "stopped"},
+    {"start": 12.5, "end": 15.5, "from": "up", "to": "wave", "reward": -1}],
+    "poses": ["home", "wave", "up"], "duration": 16.0})");
+}
+
+// The error of parse_choreography() on a_choreography() changed by `edit`
+// ("" when it reads): one line, naming the file first.
+std::string choreography_error(const std::function<void(nlohmann::json&)>& edit) {
+  nlohmann::json j = a_choreography();
+  edit(j);
+  const std::string e = error_of([&] { parse_choreography(j.dump(), "dance.json"); });
+  EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+  EXPECT_TRUE(e.empty() || e.rfind("dance.json: ", 0) == 0) << e;
+  return e;
+}
+
+TEST(Export, ReaderTakesAChoreographyAsTheDanceWritesIt) {
+  EXPECT_EQ(choreography_error([](nlohmann::json&) {}), "");
+  const Choreography c = parse_choreography(a_choreography().dump(), "dance.json");
+  EXPECT_EQ(c.source, "dance.json");  // for the errors of the pose names met later (render)
+  EXPECT_EQ(clip_moves(c).source, "dance.json");
+}
+
+TEST(Export, ReaderRefusesATempoThatIsNoTempo) {
+  for (double bpm : {0.0, -100.0, 1e300, kMaxTempo_bpm * 1.01})
+    EXPECT_EQ(choreography_error([&](nlohmann::json& j) { j["bpm"] = bpm; })
+                  .rfind("dance.json: \"bpm\" must be above 0 and at most 1000, got ", 0),
+              0u)
+        << bpm;
+  EXPECT_EQ(choreography_error([](nlohmann::json& j) { j["bpm"] = kMaxTempo_bpm; }), "");
+}
+
+TEST(Export, ReaderRefusesAMoveThatDoesNotStartWhereTheArmsWere) {
+  // After a +2 the arms are on its pose.
+  EXPECT_EQ(choreography_error([](nlohmann::json& j) { j["moves"][1]["from"] = "home"; }),
+            "dance.json: move 1: \"from\" is 'home', but the previous move left the arms on 'wave' (it earned +2)");
+  // After a hold, where they were.
+  EXPECT_EQ(choreography_error([](nlohmann::json& j) { j["moves"][3]["from"] = "up"; }),
+            "dance.json: move 3: \"from\" is 'up', but the previous move left the arms on 'home' (it held)");
+  // After a +1 or a faulted +2 the arms may be nearest any pose: a_choreography's
+  // moves 2 and 4 (it reads, above); after a -1 too.
+  EXPECT_EQ(choreography_error([](nlohmann::json& j) {
+              j["moves"][1]["reward"] = -1;
+              j["moves"][3].erase("fault");
+              j["moves"][4]["from"] = "wave";
+            }),
+            "");
+  // A held move stays put and scores -1.
+  EXPECT_NE(choreography_error([](nlohmann::json& j) { j["moves"][2]["to"] = "up"; })
+                .find("move 2: a held move stays put: \"to\" must be its \"from\""),
+            std::string::npos);
+  EXPECT_NE(choreography_error([](nlohmann::json& j) { j["moves"][2]["reward"] = 1; }).find("move 2: a held move's"),
+            std::string::npos);
+}
+
+TEST(Export, ReaderRefusesTimesBeforeTheTrackOrBeyondADay) {
+  EXPECT_EQ(choreography_error([](nlohmann::json& j) { j["moves"][0]["start"] = -5; }),
+            "dance.json: move 0: \"start\" must be at least 0 s (times are from the start of the track), got -5");
+  EXPECT_NE(choreography_error([](nlohmann::json& j) { j["moves"][4]["end"] = 1e9; })
+                .find("move 4: \"end\" must be at most 86400 s (24 h), got 1e+09"),
+            std::string::npos);
+  EXPECT_NE(choreography_error([](nlohmann::json& j) { j["duration"] = 1e9; }).find("\"duration\" must be from 0"),
+            std::string::npos);
+  EXPECT_NE(choreography_error([](nlohmann::json& j) { j["duration"] = -1; }).find("\"duration\" must be from 0"),
+            std::string::npos);
+  EXPECT_NE(choreography_error([](nlohmann::json& j) { j["duration"] = "long"; }).find("no number \"duration\""),
+            std::string::npos);
+}
+
+TEST(Export, ReaderRefusesARewardTheDanceCannotGive) {
+  for (double r : {7.0, 0.0, -2.0, 1.5})
+    EXPECT_NE(choreography_error([&](nlohmann::json& j) { j["moves"][1]["reward"] = r; })
+                  .find("move 1: \"reward\" must be 2, 1 or -1 (the paper's)"),
+              std::string::npos)
+        << r;
+}
+
+TEST(Export, ReaderRefusesAPoseNotInTheFilesPoses) {
+  EXPECT_EQ(choreography_error([](nlohmann::json& j) { j["moves"][1]["to"] = "nosuchpose"; }),
+            "dance.json: move 1: \"to\" pose 'nosuchpose' is not in the file's \"poses\"");
+  EXPECT_NE(choreography_error([](nlohmann::json& j) { j["moves"][0]["from"] = "nosuchpose"; })
+                .find("move 0: \"from\" pose 'nosuchpose'"),
+            std::string::npos);
+  EXPECT_EQ(choreography_error([](nlohmann::json& j) { j["poses"][1] = 3; }),
+            "dance.json: \"poses\" must be a list of pose names, not 3");
+  EXPECT_EQ(choreography_error([](nlohmann::json& j) { j["policy"] = "wild"; }),
+            "dance.json: policy 'wild': unknown (expected greedy or varied)");
 }
 
 TEST(Export, TrajectoryCsvIsTheTraceAt100HzUnderTheJointNames) {

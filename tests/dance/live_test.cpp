@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -333,6 +334,7 @@ TEST(LiveDance, TheLogIsReadableAfterTheInputStopsAndSurvivesACutLine) {
   EXPECT_EQ(log.learned.size(), rec.learned.size());
   // What a video of the session is drawn from.
   const MotionClip clip = motion_clip(log);
+  EXPECT_NO_THROW(check_motion(clip, robot::baxter()));  // what render checks against the model
   EXPECT_EQ(clip.beats_per_move, cfg.learning.beats_per_move);  // as the header recorded it
   EXPECT_EQ(clip.beats_s.size(), log.beats.size());
   ASSERT_EQ(clip.poses.size(), log.moves.size());
@@ -364,6 +366,138 @@ TEST(LiveDance, TheLogIsReadableAfterTheInputStopsAndSurvivesACutLine) {
   EXPECT_EQ(read_live_log(other_log).header.beats_per_move, 4);
   { std::ofstream(other_log) << "{\"session\": {\"beats_per_move\": 0}}\n"; }
   EXPECT_THROW(read_live_log(other_log), Error);
+}
+
+// A session log as `live --log` writes one, line by line: the header with
+// three of Baxter's poses, a beat, a tempo, a +2, a +1 (the arms fell short:
+// the next move may start from any pose), a -1, the end.
+std::vector<nlohmann::json> a_session_log() {
+  const robot::PoseSet poses = robot::baxter_poses();
+  auto q_of = [&](const char* name) {
+    const robot::JointVector& q = poses.poses[std::size_t(poses.index_of(name))].q;
+    return std::vector<double>(q.data(), q.data() + q.size());
+  };
+  nlohmann::json header = {{"version", "test"}, {"input", "synth"}, {"sample_rate", 44100}, {"backend", "kinematic"},
+                           {"beats_per_move", 4}, {"started", 1766000000.0}};
+  for (const char* name : {"home", "arms_up", "arms_out"})
+    header["poses"].push_back({{"name", name}, {"q", q_of(name)}});
+  auto move = [&](int index, double start, const char* from, const char* to, double reward) {
+    nlohmann::json trace = nlohmann::json::array();
+    for (double dt : {0.0, 1.0}) {
+      nlohmann::json row = nlohmann::json::array({start + dt});
+      for (double a : q_of(dt == 0.0 ? from : to)) row.push_back(a);
+      trace.push_back(row);
+    }
+    return nlohmann::json{{"move", index},   {"start", start},       {"duration", 2.0}, {"on_beat", start},
+                          {"bpm", 120.0},    {"band", 9},            {"from", from},    {"to", to},
+                          {"reward", reward}, {"reached", {true, true}}, {"scheduled_at", start - 1.0},
+                          {"target", q_of(to)}, {"trace", trace}};
+  };
+  return {{{"session", header}},
+          nlohmann::json::parse(R"({"beat":6.0,"bpm":120.0,"confidence":0.8})"),
+          nlohmann::json::parse(R"({"tempo":120.0,"from":0.0,"at":5.0,"state":"context","meter":4})"),
+          move(0, 6.0, "home", "arms_up", 2.0),
+          move(1, 8.0, "arms_up", "arms_out", 1.0),
+          move(2, 10.0, "home", "arms_up", -1.0),
+          nlohmann::json::parse(R"({"end":13.0,"beats":1,"moves":3})")};
+}
+
+// The error of parse_live_log() on a_session_log() changed by `edit` ("" when
+// it reads): one line, naming the file first.
+std::string live_log_error(const std::function<void(std::vector<nlohmann::json>&)>& edit) {
+  std::vector<nlohmann::json> lines = a_session_log();
+  edit(lines);
+  std::string text;
+  for (const nlohmann::json& l : lines) text += l.dump() + "\n";
+  const std::string e = test::error_of([&] { parse_live_log(text, "session.jsonl"); });
+  EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+  EXPECT_TRUE(e.empty() || e.rfind("session.jsonl:", 0) == 0) << e;
+  return e;
+}
+
+TEST(LiveLog, TakesASessionAsTheSessionWritesIt) {
+  EXPECT_EQ(live_log_error([](std::vector<nlohmann::json>&) {}), "");
+  std::string text;
+  for (const nlohmann::json& l : a_session_log()) text += l.dump() + "\n";
+  const LiveLog log = parse_live_log(text, "session.jsonl");
+  EXPECT_EQ(log.moves[1].from, 1);  // the header's pose indices
+  EXPECT_EQ(log.moves[1].to, 2);
+  const MotionClip clip = motion_clip(log);
+  EXPECT_EQ(clip.source, "session.jsonl");  // for render's check of the motion against the model
+  EXPECT_NO_THROW(check_motion(clip, robot::baxter()));
+}
+
+TEST(LiveLog, RefusesAPoseTheSessionDoesNotHave) {
+  EXPECT_EQ(live_log_error([](auto& l) { l[4]["to"] = "nosuch"; }),
+            "session.jsonl:5: move 1: \"to\" pose 'nosuch' is not one of the session's 3 poses");
+  EXPECT_NE(live_log_error([](auto& l) { l[3]["from"] = "nosuch"; }).find("move 0: \"from\" pose 'nosuch'"),
+            std::string::npos);
+  EXPECT_NE(live_log_error([](auto& l) { l[3].erase("to"); }).find("move 0: no string \"to\""), std::string::npos);
+  // A log whose header lists no poses has no moves to show.
+  EXPECT_NE(live_log_error([](auto& l) { l[0]["session"].erase("poses"); })
+                .find("session.jsonl:4: move 0: \"from\" pose 'home' is not one of the session's 0 poses"),
+            std::string::npos);
+}
+
+TEST(LiveLog, RefusesAMoveThatDoesNotStartWhereA2LeftTheArms) {
+  EXPECT_EQ(live_log_error([](auto& l) { l[4]["from"] = "home"; }),
+            "session.jsonl:5: move 1: \"from\" is 'home', but the previous move left the arms on 'arms_up' (it "
+            "earned +2)");
+  // After a +1 (move 2 of a_session_log), a -1 or a fault, any pose.
+  EXPECT_EQ(live_log_error([](auto& l) {
+              l[3]["fault"] = "stopped";
+              l[3]["reward"] = -1.0;
+              l[4]["from"] = "home";
+            }),
+            "");
+}
+
+TEST(LiveLog, RefusesARewardTheSessionCannotGive) {
+  for (double r : {7.0, 0.0, 1.5})
+    EXPECT_NE(live_log_error([&](auto& l) { l[4]["reward"] = r; }).find("move 1: \"reward\" must be 2, 1 or -1"),
+              std::string::npos)
+        << r;
+}
+
+TEST(LiveLog, RefusesTraceAnglesNotOfTheRobot) {
+  for (std::size_t n : {1u, 3u, 15u})
+    EXPECT_EQ(live_log_error([&](auto& l) {
+                nlohmann::json& row = l[4]["trace"][1];
+                row = nlohmann::json(std::vector<double>(n + 1, 0.1));
+              }),
+              "session.jsonl:5: move 1: trace point 1 has " + std::to_string(n) +
+                  (n == 1 ? " joint angle" : " joint angles") + "; the session's robot has 14");
+  EXPECT_NE(live_log_error([](auto& l) { l[4]["trace"][0][4] = 50.0; })
+                .find("move 1: trace point 0: joint 3 (counting from 0) is 50, not an angle within a full turn"),
+            std::string::npos);
+  EXPECT_NE(live_log_error([](auto& l) { l[4]["trace"][0][4] = "x"; })
+                .find("trace point 0: joint 3 (counting from 0) is \"x\""),
+            std::string::npos);
+  EXPECT_NE(live_log_error([](auto& l) { l[3]["target"].erase(0); }).find("move 0: \"target\" has 13 joint angles"),
+            std::string::npos);
+  EXPECT_NE(live_log_error([](auto& l) { l[0]["session"]["poses"][2]["q"].push_back(0.0); })
+                .find("session.jsonl:1: pose 'arms_out' has 15 joint angles"),
+            std::string::npos);
+  EXPECT_NE(live_log_error([](auto& l) { l[0]["session"]["poses"][1]["q"][0] = -50.0; })
+                .find("session.jsonl:1: pose 'arms_up': joint 0 (counting from 0) is -50"),
+            std::string::npos);
+}
+
+TEST(LiveLog, RefusesTimesBeforeTheSessionOrBeyondADay) {
+  EXPECT_EQ(live_log_error([](auto& l) { l[3]["start"] = -5; }),
+            "session.jsonl:4: move 0: \"start\" must be from 0 to 86400 s (24 h), got -5");
+  EXPECT_NE(live_log_error([](auto& l) { l[5]["duration"] = 1e9; }).find("move 2: ends at 1000000010 s, more than"),
+            std::string::npos);
+  EXPECT_NE(live_log_error([](auto& l) { l[5]["duration"] = 0; }).find("move 2: \"duration\" must be above 0"),
+            std::string::npos);
+  EXPECT_EQ(live_log_error([](auto& l) { l[6]["end"] = 1e9; }),
+            "session.jsonl:7: \"end\" must be from 0 to 86400 s (24 h), got 1e+09");
+  EXPECT_NE(live_log_error([](auto& l) { l[5]["trace"][1][0] = 1e9; }).find("move 2: trace point 1: its time"),
+            std::string::npos);
+  for (double bpm : {0.0, -100.0, 1e300})
+    EXPECT_NE(live_log_error([&](auto& l) { l[2]["tempo"] = bpm; }).find(":3: \"tempo\" must be above 0"),
+              std::string::npos)
+        << bpm;
 }
 
 TEST(LiveJson, ABeatIsExactlyThreeKeys) {

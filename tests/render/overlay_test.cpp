@@ -184,6 +184,19 @@ TEST(OverlayTest, PlayheadMovesThroughTheWindow) {
   EXPECT_DOUBLE_EQ(overlay_at(dance::MotionClip{}, 1.0).playhead, 0.0);
 }
 
+TEST(OverlayTest, TheVideoEndsWithTheMusic) {
+  // A file's length far past its music (a broken "end": 1e9) would be drawn
+  // frame by frame: with the music's envelope known, the video stops there.
+  dance::MotionClip clip = four_four();
+  clip.duration_s = 1e9;
+  EXPECT_DOUBLE_EQ(clip_length(clip), 1e9);
+  clip.envelope.assign(150, 0.5f);
+  clip.envelope_hz = 50.0;
+  EXPECT_DOUBLE_EQ(clip_length(clip), 3.0);
+  clip.duration_s = 2.0;  // a dance shorter than its music keeps its length
+  EXPECT_DOUBLE_EQ(clip_length(clip), 2.0);
+}
+
 TEST(OverlayTest, LayoutFitsTheFrame) {
   for (const auto& [w, h] : std::vector<std::pair<int, int>>{{320, 180}, {1280, 720}, {3840, 2160}}) {
     const OverlayLayout l = overlay_layout(w, h);

@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "robodance/audio/decoder.hpp"
+#include "robodance/dance/export.hpp"
 #include "robodance/error.hpp"
 #include "robodance/render/overlay.hpp"
 #include "robodance/robot/command.hpp"
@@ -111,6 +112,47 @@ class VideoTest : public ::testing::Test {
   test::TempDir dir;
   std::string audio_path;
 };
+
+TEST(Resimulate, APoseNotInTheSetNamesTheFileAndTheMove) {
+  robot::MujocoBackend sim{robot::baxter()};
+  const Choreography c = parse_choreography(R"({"bpm": 120, "beats_per_move": 4, "moves": [
+      {"start": 0.5, "end": 2.5, "from": "home", "to": "arms_up", "reward": 2},
+      {"start": 2.5, "end": 4.5, "from": "arms_up", "to": "nosuchpose", "reward": 2}]})",
+                                            "dance.json");
+  EXPECT_EQ(test::error_of([&] { resimulate_clip(sim, c, robot::baxter_poses()); }),
+            "dance.json: move 1: pose 'nosuchpose' is not one of the 21 poses the video is danced with");
+}
+
+TEST(Resimulate, StopsWithTheTrack) {
+  // A move starting after the track's end is never shown: not simulated.
+  robot::MujocoBackend sim{robot::baxter()};
+  const Choreography c = parse_choreography(R"({"bpm": 120, "beats_per_move": 4, "duration": 1.0, "moves": [
+      {"start": 0.5, "end": 1.5, "from": "home", "to": "arms_up", "reward": 2},
+      {"start": 1.5, "end": 5.0, "from": "arms_up", "to": "home", "reward": 2}]})",
+                                            "dance.json");
+  const MotionClip clip = resimulate_clip(sim, c, robot::baxter_poses());
+  ASSERT_FALSE(clip.motion.empty());
+  EXPECT_LE(clip.motion.back().t_s, 1.5 + 1e-6);
+}
+
+TEST(RenderVideo, RefusesAClipItCannotDrawBeforeDrawingAFrame) {
+  test::TempDir dir;
+  robot::MujocoBackend sim{robot::baxter()};
+  MotionClip clip;
+  clip.source = "session.jsonl";
+  clip.motion = {{0.0, robot::baxter_poses().poses[0].q}};
+  clip.duration_s = 2.0 * kMaxDanceLength_s;  // frame by frame, for ever
+  EXPECT_EQ(test::error_of([&] { render_video(sim, clip, "", dir.file("x.mp4")); })
+                .rfind("session.jsonl: the dance lasts ", 0),
+            0u);
+  clip.duration_s = 1.0;
+  clip.motion[0].q = robot::JointVector::Zero(3);  // a robot of 3 joints drawn as Baxter
+  EXPECT_EQ(test::error_of([&] { render_video(sim, clip, "", dir.file("x.mp4")); }),
+            "session.jsonl: the motion at 0.000 s (the baxter model): expected 14 joint angles, got 3");
+  EXPECT_EQ(test::error_of([&] { render_poster(sim, clip, 0.0, dir.file("x.png")); }),
+            "session.jsonl: the motion at 0.000 s (the baxter model): expected 14 joint angles, got 3");
+  EXPECT_FALSE(fs::exists(dir.file("x.mp4")));
+}
 
 TEST_F(VideoTest, ShortVideoHasTheDurationRateSizeAndAudio) {
   const std::string out = dir.file("dance.mp4");

@@ -57,6 +57,22 @@ struct ChoreographyConfig {
   Seconds move_margin_s = 0.0;
 };
 
+// What a dance file (a choreography, a session log) may hold. Beyond these a
+// file is broken, not a dance: `render` would draw a 1e9 s dance frame by
+// frame for ever, or a robot posed from angles no arm can take.
+
+/// The longest dance a file may describe: a day, far beyond any track or
+/// session, yet finite, so the video's frames and the re-simulated motion
+/// (100 Hz) stay bounded.
+inline constexpr Seconds kMaxDanceLength_s = 24.0 * 3600.0;
+/// The fastest tempo a file may give: well above the trackers' ranges (at
+/// most 240 BPM), below which a move still lasts a few video frames.
+inline constexpr Bpm kMaxTempo_bpm = 1000.0;
+/// No arm joint turns further than a full turn either way: the bound a file's
+/// angles are held to where the robot's model (and its tighter limits) is
+/// not known yet; render checks them against the model's own limits.
+inline constexpr Radians kMaxJointAngle_rad = 2.0 * 3.14159265358979323846;
+
 struct DanceMove {
   Seconds start_s = 0.0;      ///< a beat
   Seconds end_s = 0.0;        ///< the deadline, beats_per_move beats later
@@ -78,6 +94,9 @@ struct Choreography {
   std::string backend;                    ///< name of the backend that danced it
   std::vector<std::string> joint_names;   ///< of the trace
   std::vector<robot::JointSample> trace;  ///< measured motion at record_hz, from 0 s to the last deadline
+  /// The file it was read from (read_choreography); "" when danced here.
+  /// Errors found later, when its pose names meet a pose set, name it.
+  std::string source;
 
   /// Fraction of the moves with this reward (0 when there are none).
   double fraction_with_reward(double reward) const;

@@ -37,6 +37,9 @@ struct MotionClip {
   /// silent video (the strip then shows only the beats).
   std::vector<float> envelope;
   double envelope_hz = 0.0;
+  /// The file the clip was read from ("" when danced here): errors about
+  /// its motion name it.
+  std::string source;
 };
 
 /// The clip of a danced choreography: its recorded trace, the beats of its
@@ -65,6 +68,13 @@ void add_bars(MotionClip& clip, const beat::Beats& beats);
 /// zeros for silence). Streams the file (memory bounded by the result).
 /// Throws Error("PATH: ...") as audio::MonoStream does.
 std::vector<float> audio_envelope(const std::string& path, double rate_hz = 50.0);
+/// Checks the clip's motion against the robot that draws it: every sample
+/// has the model's joint count and angles within its limits (give or take
+/// kMotionLimitSlack_rad). Throws Error("SOURCE: the motion at 3.25 s: ...").
+void check_motion(const MotionClip& clip, const robot::Model& model);
+/// How far past a joint limit a motion may go: a physics simulator's limits
+/// are soft constraints its measured joints cross by a few mrad.
+inline constexpr Radians kMotionLimitSlack_rad = 0.05;
 /// The measured joints at t_s, linearly interpolated in the trace (held
 /// before the first and after the last sample). Throws Error for an empty trace.
 robot::JointVector joints_at(const MotionClip& clip, Seconds t_s);

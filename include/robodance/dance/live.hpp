@@ -373,8 +373,14 @@ struct LiveLog {
   std::vector<std::string> warnings;
   std::optional<Seconds> end_s;       ///< absent: the session did not end cleanly
   bool truncated = false;             ///< the last line was cut off (and skipped)
+  std::string source;                 ///< the file read (errors about its motion name it)
 };
-/// Throws Error("PATH:LINE: ...") on a malformed line other than a cut-off last one.
+/// Throws Error("PATH:LINE: ...") on a malformed line other than a cut-off
+/// last one, and on a line the session could not have written: a move naming
+/// a pose the header does not list, not starting where the previous +2 left
+/// the arms, with a reward other than 2, 1 or -1, times below 0 or beyond
+/// kMaxDanceLength_s, joint angles not one per joint of the header's poses
+/// or beyond kMaxJointAngle_rad (choreography.hpp).
 LiveLog read_live_log(const std::string& path);
 /// read_live_log() of a file's text already in memory; `name` stands for the file in errors.
 LiveLog parse_live_log(const std::string& text, const std::string& name);

@@ -56,7 +56,8 @@ struct OverlayState {
   double playhead = 0.0;      ///< x of t in the strip, 0 (left) .. 1 (right)
 };
 
-/// The clip's length: duration_s, else its motion's last sample, else its last beat.
+/// The clip's length: duration_s, else its motion's last sample, else its
+/// last beat; at most the music's length when the clip has its envelope.
 Seconds clip_length(const dance::MotionClip& clip);
 
 /// What the overlay shows at t_s (the strip's window `window_s` wide).

@@ -60,7 +60,9 @@ struct VideoConfig {
 /// from the start pose `poses.poses[start_pose]` at 0 s, every move's command
 /// through the safety gate (a move the gate now refuses, or one that was
 /// held, holds), for a dance made on the kinematic backend or read from a
-/// JSON file. The clip's motion is the simulated one.
+/// JSON file. The clip's motion is the simulated one, up to the track's end
+/// (Choreography::duration_s, when known). A move naming a pose not in
+/// `poses` throws Error("FILE: move 3: pose 'x' is not one of ...").
 MotionClip resimulate_clip(robot::MujocoBackend& sim, const Choreography& c, const robot::PoseSet& poses,
                            int start_pose = 0, double record_hz = 100.0);
 
@@ -68,7 +70,8 @@ MotionClip resimulate_clip(robot::MujocoBackend& sim, const Choreography& c, con
 using VideoProgress = std::function<void(double fraction_done)>;
 
 /// Renders `clip` with the model of `sim` and muxes `audio_path` (any format
-/// ffmpeg reads; empty: a silent video) into `mp4_path`.
+/// ffmpeg reads; empty: a silent video) into `mp4_path`. The clip's motion
+/// must fit the model (check_motion); the video lasts render::clip_length().
 void render_video(const robot::MujocoBackend& sim, const MotionClip& clip, const std::string& audio_path,
                   const std::string& mp4_path, const VideoConfig& cfg = {}, const VideoProgress& progress = {});
 

@@ -282,9 +282,12 @@ void LiveConsole::on_end(Seconds at_s) {
 // ---- Log -------------------------------------------------------------------
 
 LiveLogWriter::LiveLogWriter(const std::string& path, const LiveLogHeader& header) : path_(path) {
-  // Appended line by line, not through a temp file: a killed session must
-  // keep what it logged, and every line is complete once flushed.
-  file_ = std::fopen(path.c_str(), "w");
+  // Appended line by line: a killed session must keep what it logged, and
+  // every line is complete once flushed. The header goes to a temp file
+  // first (renamed at the first event, the descriptor writing on), so a
+  // session whose input never opens does not cost the user an older log.
+  target_ = std::make_unique<util::AtomicFile>(path);
+  file_ = std::fopen(target_->temp_path().c_str(), "w");
   if (!file_) throw Error(path, std::string("cannot write here (") + std::strerror(errno) + ")");
   Json h;
   h["version"] = header.version;
@@ -298,16 +301,24 @@ LiveLogWriter::LiveLogWriter(const std::string& path, const LiveLogHeader& heade
   h["poses"] = std::move(poses);
   Json j;
   j["session"] = std::move(h);
-  line(j.dump());
+  write(j.dump());
 }
 
 LiveLogWriter::~LiveLogWriter() {
   if (file_) std::fclose(file_);
 }
 
-void LiveLogWriter::line(const std::string& s) {
+void LiveLogWriter::write(const std::string& s) {
   if (std::fputs(s.c_str(), file_) < 0 || std::fputc('\n', file_) == EOF || std::fflush(file_) != 0)
     throw Error(path_, std::string("write error (") + std::strerror(errno) + ")");
+}
+
+void LiveLogWriter::line(const std::string& s) {
+  write(s);
+  if (target_) {  // the first event: the session has started
+    target_->commit();
+    target_.reset();
+  }
 }
 
 void LiveLogWriter::on_beat(const LiveBeat& b) {

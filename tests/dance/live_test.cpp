@@ -360,6 +360,7 @@ TEST(LiveDance, TheLogIsReadableAfterTheInputStopsAndSurvivesACutLine) {
   const std::string other_log = log_path + ".2";
   {
     LiveLogWriter two(other_log, {"test", "synth", 44100, "kinematic", {}, 0, 2});
+    two.on_end(0.0);
   }
   EXPECT_EQ(motion_clip(read_live_log(other_log)).beats_per_move, 2);
   { std::ofstream(other_log) << "{\"session\": {\"version\": \"0.1\"}}\n"; }
@@ -413,6 +414,30 @@ std::string live_log_error(const std::function<void(std::vector<nlohmann::json>&
   EXPECT_EQ(e.find('\n'), std::string::npos) << e;
   EXPECT_TRUE(e.empty() || e.rfind("session.jsonl:", 0) == 0) << e;
   return e;
+}
+
+// `live --log old.jsonl` whose input will not open must not cost the older
+// log: the header waits in a temp file until the first event, then the log
+// takes its name and is written on, line by line, as before.
+TEST(LiveLog, ASessionThatNeverStartsLeavesTheOlderLog) {
+  test::TempDir dir;
+  const std::string path = dir.file("session.jsonl");
+  { std::ofstream(path) << "older\n"; }
+  { LiveLogWriter log(path, {"test", "synth", 44100, "kinematic", {}, 0}); }
+  std::ifstream older(path);
+  std::string line;
+  std::getline(older, line);
+  EXPECT_EQ(line, "older");
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1) << "a temp file was left";
+  {
+    LiveLogWriter log(path, {"test", "synth", 44100, "kinematic", {}, 0});
+    log.on_beat(LiveBeat{1.0, 120.0, 0.5, 0.9});
+    // started: the log is in its place before the session ends (a killed one keeps it)
+    EXPECT_EQ(read_live_log(path).beats.size(), 1u);
+    log.on_beat(LiveBeat{1.5, 120.0, 0.5, 1.4});
+  }
+  EXPECT_EQ(read_live_log(path).beats.size(), 2u);
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);
 }
 
 TEST(LiveLog, TakesASessionAsTheSessionWritesIt) {

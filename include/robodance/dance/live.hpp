@@ -62,6 +62,7 @@
 #include "robodance/robot/command.hpp"
 #include "robodance/robot/poses.hpp"
 #include "robodance/units.hpp"
+#include "robodance/util/atomic_file.hpp"
 
 namespace robodance::dance {
 
@@ -341,8 +342,10 @@ struct LiveLogHeader {
 };
 
 /// Appends events to a JSON Lines file and flushes each line (see the file
-/// comment for why the log is not written through a temp file). Throws
-/// Error("PATH: cannot write here (...)").
+/// comment for why). Until the first event the lines go to a temp file
+/// beside it, renamed over PATH when the session starts: a session that
+/// never starts (its input will not open) leaves an older log as it was.
+/// Throws Error("PATH: cannot write here (...)").
 class LiveLogWriter : public LiveListener {
  public:
   LiveLogWriter(const std::string& path, const LiveLogHeader& header);
@@ -356,8 +359,10 @@ class LiveLogWriter : public LiveListener {
   const std::string& path() const { return path_; }
 
  private:
-  void line(const std::string& s);
+  void write(const std::string& s);  // one line, flushed
+  void line(const std::string& s);   // an event's line: also puts the log in its place
   std::string path_;
+  std::unique_ptr<util::AtomicFile> target_;  // until the first event: the temp file and where it goes
   std::FILE* file_ = nullptr;
   std::int64_t beats_ = 0;
   int moves_ = 0;

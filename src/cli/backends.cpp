@@ -80,4 +80,10 @@ void take_ros_arguments(int& argc, char** argv) {
 
 const std::vector<std::string>& ros_arguments() { return g_ros_args; }
 
+robot::PoseSet load_dance_poses(const std::string& file, const robot::Model& model) {
+  robot::PoseSet set = robot::load_poses(file, model);
+  if (set.size() < 2) throw Error(file, "has one pose: a dance moves between at least two");
+  return set;
+}
+
 }  // namespace robodance::cli

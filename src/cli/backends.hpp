@@ -9,6 +9,7 @@
 
 #include "robodance/robot/backend.hpp"
 #include "robodance/robot/model.hpp"
+#include "robodance/robot/poses.hpp"
 
 namespace robodance::cli {
 
@@ -19,6 +20,9 @@ struct RobotOptions {
 };
 void add_robot_options(CLI::App* cmd, RobotOptions& o);
 robot::Model make_model(const RobotOptions& o);
+/// A pose file to dance between: loaded and checked (robot::load_poses), and
+/// holding at least two poses.
+robot::PoseSet load_dance_poses(const std::string& file, const robot::Model& model);
 
 /// "kinematic" (default), and "mujoco" / "ros" where this build has them.
 std::unique_ptr<robot::Backend> make_backend(const std::string& name, const robot::Model& model);

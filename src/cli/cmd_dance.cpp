@@ -73,9 +73,7 @@ Track beats_of(const std::string& file, const std::string& method) {
 robot::PoseSet poses_for(const robot::Model& model, const std::string& poses_file, const RobotOptions& r) {
   if (poses_file.empty() && !r.urdf.empty()) throw Error(r.urdf, "a robot from a URDF needs its dance poses: --poses FILE");
   if (poses_file.empty()) return robot::baxter_poses();
-  robot::PoseSet set = robot::load_poses(poses_file, model);
-  if (set.size() < 2) throw Error(poses_file, "has one pose: a dance moves between at least two");
-  return set;
+  return load_dance_poses(poses_file, model);
 }
 
 learn::LearningResult run_learning(robot::Backend& backend, const robot::PoseSet& poses, const Track& track,

@@ -71,8 +71,7 @@ void run_live(const LiveOptions& o) {
   std::optional<robot::PoseSet> poses;
   if (o.dance) {
     backend = make_backend(o.backend);
-    poses = o.poses_file.empty() ? robot::baxter_poses() : robot::load_poses(o.poses_file, backend->model());
-    if (poses->size() < 2) throw Error(o.poses_file, "has one pose: a dance moves between at least two");
+    poses = o.poses_file.empty() ? robot::baxter_poses() : load_dance_poses(o.poses_file, backend->model());
   }
 
   // Console, log and dancer first: learning every band (--precompute) is

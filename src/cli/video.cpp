@@ -2,8 +2,6 @@
 
 #include "video.hpp"
 
-#include <sys/stat.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -96,10 +94,9 @@ void add_gl_option(CLI::App* cmd, std::string& gl) {
 }
 
 void check_video_outputs(const VideoOptions& o) {
-  struct stat st {};
   // ffmpeg's MP4 muxer seeks back to write its index, and waits for ever
-  // to open a pipe nobody reads: a video goes to a file.
-  if (!o.video.empty() && ::stat(o.video.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode))
+  // to open a pipe nobody reads: a video goes to a file, never in place.
+  if (!o.video.empty() && util::AtomicFile(o.video).direct())
     throw Error(o.video, "not a regular file: a video is written to a file (MP4 needs to seek)");
 }
 

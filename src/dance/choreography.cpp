@@ -190,4 +190,8 @@ Choreography choreograph(robot::Backend& backend, const robot::PoseSet& poses, c
   return out;
 }
 
+bool leaves_arms_on_its_pose(double reward, bool held, bool faulted) {
+  return held || (reward == learn::reward_of(learn::Outcome::both) && !faulted);
+}
+
 }  // namespace robodance::dance

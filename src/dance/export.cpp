@@ -10,6 +10,7 @@
 #include "robodance/learn/move.hpp"
 #include "robodance/util/atomic_file.hpp"
 #include "robodance/util/check.hpp"
+#include "robodance/util/fixed.hpp"
 
 namespace robodance::dance {
 namespace {
@@ -18,9 +19,7 @@ using ojson = nlohmann::ordered_json;
 
 std::string number(double v) {  // shortest text that reads back as the same double
   if (!std::isfinite(v)) throw Error("export", "a value to write is not a finite number");
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
+  return util::shortest(v);
 }
 
 ojson reward_json(double r) {  // +2 stays "2", as in the paper
@@ -45,22 +44,6 @@ double get_number(const ojson& j, const char* key, const std::string& where) {
 std::string get_string(const ojson& j, const char* key, const std::string& where) {
   if (!j.contains(key) || !j[key].is_string()) throw Error(where, std::string("no string \"") + key + "\"");
   return j[key].get<std::string>();
-}
-
-std::string text_of(double v) {  // a value in an error, as the file spelled it (finite: JSON has no other)
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
-// The rewards the dance can give a move (learn::reward_of): the paper's +2
-// (both arms on the pose at the deadline), +1 (one arm), and -1 for
-// neither, a contact, a fault or a held move.
-bool is_reward(double r) {
-  using learn::Outcome;
-  for (Outcome o : {Outcome::both, Outcome::one, Outcome::neither})
-    if (r == learn::reward_of(o)) return true;
-  return false;
 }
 
 }  // namespace
@@ -112,7 +95,7 @@ Choreography parse_choreography(const std::string& text, const std::string& path
   c.source = path;
   c.bpm = get_number(j, "bpm", path);
   if (!(c.bpm > 0.0 && c.bpm <= kMaxTempo_bpm))
-    throw Error(path, "\"bpm\" must be above 0 and at most " + text_of(kMaxTempo_bpm) + ", got " + text_of(c.bpm));
+    throw Error(path, "\"bpm\" must be above 0 and at most " + util::shortest(kMaxTempo_bpm) + ", got " + util::shortest(c.bpm));
   const double bpm_beats = get_number(j, "beats_per_move", path);
   // The upper bound: int(2e13) would be undefined behaviour.
   if (bpm_beats != std::floor(bpm_beats) || bpm_beats < 1 || bpm_beats > 1e6)
@@ -129,8 +112,8 @@ Choreography parse_choreography(const std::string& text, const std::string& path
     // The video's length when it is there: bounded like the moves.
     c.duration_s = get_number(j, "duration", path);
     if (!(c.duration_s >= 0.0 && c.duration_s <= kMaxDanceLength_s))
-      throw Error(path, "\"duration\" must be from 0 to " + text_of(kMaxDanceLength_s) + " s (24 h), got " +
-                            text_of(c.duration_s));
+      throw Error(path, "\"duration\" must be from 0 to " + util::shortest(kMaxDanceLength_s) + " s (24 h), got " +
+                            util::shortest(c.duration_s));
   }
   if (j.contains("backend") && j["backend"].is_string()) c.backend = j["backend"].get<std::string>();
   if (j.contains("poses")) {
@@ -163,14 +146,14 @@ Choreography parse_choreography(const std::string& text, const std::string& path
     d.reward = get_number(m, "reward", where);
     if (d.start_s < 0.0)
       throw Error(where, "\"start\" must be at least 0 s (times are from the start of the track), got " +
-                             text_of(d.start_s));
+                             util::shortest(d.start_s));
     if (!(d.end_s > d.start_s)) throw Error(where, "ends before it starts");
     if (d.end_s > kMaxDanceLength_s)
       throw Error(where,
-                  "\"end\" must be at most " + text_of(kMaxDanceLength_s) + " s (24 h), got " + text_of(d.end_s));
+                  "\"end\" must be at most " + util::shortest(kMaxDanceLength_s) + " s (24 h), got " + util::shortest(d.end_s));
     if (!c.moves.empty() && d.start_s < c.moves.back().end_s - 1e-9) throw Error(where, "starts before the previous move ends");
-    if (!is_reward(d.reward))
-      throw Error(where, "\"reward\" must be 2, 1 or -1 (the paper's), got " + text_of(d.reward));
+    if (!learn::is_reward(d.reward))
+      throw Error(where, "\"reward\" must be 2, 1 or -1 (the paper's), got " + util::shortest(d.reward));
     d.from = index_of(d.from_name, "from", where);
     d.to = index_of(d.to_name, "to", where);
     if (m.contains("held") && !m["held"].is_boolean()) throw Error(where, "\"held\" must be true or false");
@@ -180,17 +163,10 @@ Choreography parse_choreography(const std::string& text, const std::string& path
     // A held move leaves the arms where they are and scores as a refusal.
     if (d.held && d.to != d.from) throw Error(where, "a held move stays put: \"to\" must be its \"from\"");
     if (d.held && d.reward != learn::reward_of(learn::Outcome::refused))
-      throw Error(where, "a held move's \"reward\" is -1, got " + text_of(d.reward));
-    // A move starts from the pose nearest the arms (choreograph()). A hold
-    // leaves them where they were; a +2 without a fault leaves both arms
-    // within the reach tolerance (0.05 rad) of its pose, nearer to it than to
-    // any other of a set whose poses are over twice that apart (the shipped
-    // ones: 0.5 rad at least). After a +1, a -1 or a fault the arms fell
-    // short and may be nearest any pose: no chain to check.
+      throw Error(where, "a held move's \"reward\" is -1, got " + util::shortest(d.reward));
     if (!c.moves.empty()) {
       const DanceMove& prev = c.moves.back();
-      const bool arrived = prev.held || (prev.reward == learn::reward_of(learn::Outcome::both) && prev.fault.empty());
-      if (arrived && d.from != prev.to)
+      if (leaves_arms_on_its_pose(prev.reward, prev.held, !prev.fault.empty()) && d.from != prev.to)
         throw Error(where, "\"from\" is '" + d.from_name + "', but the previous move left the arms on '" +
                                prev.to_name + "' (" + (prev.held ? "it held" : "it earned +2") + ")");
     }

@@ -19,6 +19,7 @@
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
 #include "robodance/learn/move.hpp"
+#include "robodance/util/fixed.hpp"
 #include "robodance/util/warning.hpp"
 
 namespace robodance::dance {
@@ -49,12 +50,6 @@ std::string fmt(const char* f, double v) {
   return buf;
 }
 
-std::string text_of(double v) {  // a value in an error, as the file spelled it
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
 std::string quoted(const char* key) { return std::string("\"") + key + "\""; }
 
 // A number of the log, finite (a JSON 1e400 reads as infinity). Absent: the
@@ -75,7 +70,7 @@ double stream_time(const Json& j, const char* key, const std::string& where,
   const double t = real(j, key, where, fallback);
   if (!(t >= 0.0 && t <= kMaxDanceLength_s))
     throw Error(where,
-                quoted(key) + " must be from 0 to " + text_of(kMaxDanceLength_s) + " s (24 h), got " + text_of(t));
+                quoted(key) + " must be from 0 to " + util::shortest(kMaxDanceLength_s) + " s (24 h), got " + util::shortest(t));
   return t;
 }
 
@@ -85,7 +80,7 @@ double tempo(const Json& j, const char* key, const std::string& where, bool may_
   const double bpm = real(j, key, where, fallback);
   if (!((may_be_zero ? bpm >= 0.0 : bpm > 0.0) && bpm <= kMaxTempo_bpm))
     throw Error(where, quoted(key) + " must be " + (may_be_zero ? "from 0" : "above 0") + " and at most " +
-                           text_of(kMaxTempo_bpm) + " BPM, got " + text_of(bpm));
+                           util::shortest(kMaxTempo_bpm) + " BPM, got " + util::shortest(bpm));
   return bpm;
 }
 
@@ -104,22 +99,12 @@ robot::JointVector joints_of(const Json& a, Eigen::Index count, const std::strin
     const Json& v = a[std::size_t(i) + first];
     if (!v.is_number() || !(std::abs(v.get<double>()) <= kMaxJointAngle_rad))
       throw Error(where, what + ": joint " + std::to_string(i) + " (counting from 0) is " +
-                             (v.is_number() ? text_of(v.get<double>()) : v.dump()) +
+                             (v.is_number() ? util::shortest(v.get<double>()) : v.dump()) +
                              ", not an angle within a full turn (" + fmt("%.4g", kMaxJointAngle_rad) +
                              " rad) either way");
     q[i] = v.get<double>();
   }
   return q;
-}
-
-// The rewards the session can give a move (learn::reward_of): the paper's +2
-// (both arms on the pose at the deadline), +1 (one arm), -1 (neither, a
-// contact or a fault).
-bool is_reward(double r) {
-  using learn::Outcome;
-  for (Outcome o : {Outcome::both, Outcome::one, Outcome::neither})
-    if (r == learn::reward_of(o)) return true;
-  return false;
 }
 
 // A whole number of the log (a count, an index, a rate): nlohmann's get<int>()
@@ -395,10 +380,10 @@ LiveLog parse_live_log(const std::string& content, const std::string& path) {
         const std::string at = where + ": move " + std::to_string(m.index);
         m.start_s = stream_time(j, "start", at);
         m.duration_s = real(j, "duration", at);
-        if (!(m.duration_s > 0.0)) throw Error(at, "\"duration\" must be above 0 s, got " + text_of(m.duration_s));
+        if (!(m.duration_s > 0.0)) throw Error(at, "\"duration\" must be above 0 s, got " + util::shortest(m.duration_s));
         if (m.start_s + m.duration_s > kMaxDanceLength_s)
-          throw Error(at, "ends at " + text_of(m.start_s + m.duration_s) + " s, more than " +
-                              text_of(kMaxDanceLength_s) + " s (24 h) into the session");
+          throw Error(at, "ends at " + util::shortest(m.start_s + m.duration_s) + " s, more than " +
+                              util::shortest(kMaxDanceLength_s) + " s (24 h) into the session");
         m.beat_s = real(j, "on_beat", at, m.start_s);
         if (j.contains("bpm")) m.bpm = tempo(j, "bpm", at, false);
         m.band = whole(j, "band", where, -1);
@@ -417,19 +402,14 @@ LiveLog parse_live_log(const std::string& content, const std::string& path) {
         m.from = pose_of("from", m.from_pose);
         m.to = pose_of("to", m.to_pose);
         m.reward = real(j, "reward", at);
-        if (!is_reward(m.reward))
-          throw Error(at, "\"reward\" must be 2, 1 or -1 (the paper's), got " + text_of(m.reward));
+        if (!learn::is_reward(m.reward))
+          throw Error(at, "\"reward\" must be 2, 1 or -1 (the paper's), got " + util::shortest(m.reward));
         if (j.contains("reached")) m.reached = {j["reached"].at(0).get<bool>(), j["reached"].at(1).get<bool>()};
         m.scheduled_at_s = real(j, "scheduled_at", at, 0.0);
         m.fault = j.value("fault", "");
-        // A move starts from the pose nearest the arms (LiveDancer). A +2
-        // without a fault leaves both arms within the reach tolerance (0.05
-        // rad) of its pose, nearer to it than to any other of a set whose
-        // poses are over twice that apart (the shipped ones: 0.5 rad at
-        // least). After a +1 or a -1 the arms fell short: no chain to check.
         if (!log.moves.empty()) {
           const LiveMove& prev = log.moves.back();
-          if (prev.reward == learn::reward_of(learn::Outcome::both) && prev.fault.empty() && m.from != prev.to)
+          if (leaves_arms_on_its_pose(prev.reward, false, !prev.fault.empty()) && m.from != prev.to)
             throw Error(at, "\"from\" is '" + m.from_pose + "', but the previous move left the arms on '" +
                                 prev.to_pose + "' (it earned +2)");
         }
@@ -443,7 +423,7 @@ LiveLog parse_live_log(const std::string& content, const std::string& path) {
           robot::JointSample s;
           s.t_s = row[0].is_number() ? row[0].get<double>() : -1.0;
           if (!(s.t_s >= 0.0 && s.t_s <= kMaxDanceLength_s))
-            throw Error(at, point + ": its time must be from 0 to " + text_of(kMaxDanceLength_s) + " s (24 h), got " +
+            throw Error(at, point + ": its time must be from 0 to " + util::shortest(kMaxDanceLength_s) + " s (24 h), got " +
                                 row[0].dump());
           s.q = joints_of(row, count, at, point, 1);
           m.trace.push_back(std::move(s));

@@ -28,6 +28,12 @@ double reward_of(Outcome o) {
   }
 }
 
+bool is_reward(double r) {
+  for (Outcome o : {Outcome::both, Outcome::one, Outcome::neither, Outcome::contact, Outcome::refused})
+    if (r == reward_of(o)) return true;
+  return false;
+}
+
 MoveRecord play_move(robot::Backend& backend, const robot::JointVector& from, const robot::JointVector& target,
                      Seconds start_s, Seconds duration_s, const robot::CommandConfig& gate, robot::PathMemo& paths) {
   const robot::Model& model = backend.model();

@@ -73,6 +73,15 @@ inline constexpr Bpm kMaxTempo_bpm = 1000.0;
 /// not known yet; render checks them against the model's own limits.
 inline constexpr Radians kMaxJointAngle_rad = 2.0 * 3.14159265358979323846;
 
+/// Whether a move of a dance file left the arms on its "to" pose, so that
+/// the next move, which starts from the pose nearest the arms (choreograph(),
+/// LiveDancer), must start there. A hold leaves them where they were; a +2
+/// without a fault leaves both arms within the reach tolerance (0.05 rad) of
+/// its pose, nearer to it than to any other of a set whose poses are over
+/// twice that apart (the shipped ones: 0.5 rad at least). After a +1, a -1
+/// or a fault the arms fell short and may be nearest any pose.
+bool leaves_arms_on_its_pose(double reward, bool held, bool faulted);
+
 struct DanceMove {
   Seconds start_s = 0.0;      ///< a beat
   Seconds end_s = 0.0;        ///< the deadline, beats_per_move beats later

@@ -19,6 +19,8 @@ Outcome outcome_of(const robot::MoveResult& r);
 /// The paper's reward (section 5.4): +2 both arms reached the pose within the
 /// window, +1 one arm, -1 neither; -1 for a contact and a refused move.
 double reward_of(Outcome o);
+/// True when r is a reward reward_of() gives (what a dance file may hold).
+bool is_reward(double r);
 
 /// One played (or refused) move.
 struct MoveRecord {

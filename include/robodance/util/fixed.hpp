@@ -17,4 +17,12 @@ inline std::string fixed(double x, int digits = 3) {
   return r.ec == std::errc{} ? std::string(buf, r.ptr) : std::string("?");
 }
 
+/// x in the fewest digits that read back as x ("1e+09", "0.1"): a value
+/// quoted in a message as a file spelled it.
+inline std::string shortest(double x) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return r.ec == std::errc{} ? std::string(buf, r.ptr) : std::string("?");
+}
+
 }  // namespace robodance::util

@@ -15,13 +15,6 @@
 namespace robodance::audio {
 namespace {
 SRC_STATE* state(void* p) { return static_cast<SRC_STATE*>(p); }
-
-// "1e+30", "2.5e+03", "1.2e+03"
-std::string short_number(double x) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, 3);
-  return r.ec == std::errc{} ? std::string(buf, r.ptr) : std::string("?");
-}
 }  // namespace
 
 MonoConverter::MonoConverter(std::string name, int in_rate, int channels, int out_rate, std::size_t max_frames)
@@ -76,7 +69,7 @@ void MonoConverter::out_of_range(std::span<const float> interleaved, std::size_t
   for (const float x : interleaved.subspan(frame * std::size_t(channels_)))
     if (std::isfinite(x)) peak = std::max(peak, std::abs(x));
   throw Error(name_, "sample values out of range at " + util::fixed(double(frames_in_ + std::int64_t(frame)) / in_rate_) +
-                         " s (up to " + short_number(peak) + "; audio is within +-1)");
+                         " s (up to " + util::significant(peak) + "; audio is within +-1)");
 }
 
 std::span<const float> MonoConverter::push_silence(std::size_t frames) {

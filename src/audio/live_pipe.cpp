@@ -234,9 +234,15 @@ class PipeSource final : public LiveSource {
     const std::size_t frames = have / frame_bytes_;
     if (frames == 0) {
       ended_ = true;
+      // As a file with no frames is refused: a session of no audio is a mistake
+      // upstream (a wrong pipe, a failed converter), not a finished dance.
+      if (frames_read_ == 0)
+        throw Error(in_.name(), format_.kind == "raw" ? "no audio frames (the stream ended before its first whole frame)"
+                                                      : "no audio frames (the stream ended after its WAV header)");
       if (have > 0) warn(format_.name + ": the stream ended inside a frame (" + std::to_string(have) + " bytes dropped)");
       return 0;
     }
+    frames_read_ += frames;
     const int bs = sample_bytes(sample_);
     const std::size_t values = frames * std::size_t(format_.channels);
     for (std::size_t i = 0; i < values; ++i) interleaved[i] = to_float(bytes_.data() + i * std::size_t(bs), sample_);
@@ -254,6 +260,7 @@ class PipeSource final : public LiveSource {
   std::size_t frame_bytes_ = 0;
   std::vector<unsigned char> bytes_;
   std::size_t carry_ = 0;  ///< bytes of a partial frame kept at the front of bytes_
+  std::uint64_t frames_read_ = 0;
   bool ended_ = false;
 };
 

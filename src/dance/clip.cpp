@@ -39,6 +39,8 @@ MotionClip clip_from(const Choreography& c) {
   return clip;
 }
 
+std::string motion_name(const std::string& source) { return source.empty() ? std::string("video") : source; }
+
 const std::string& pose_at(const MotionClip& clip, Seconds t_s) {
   static const std::string kNone;
   const auto it = std::upper_bound(clip.poses.begin(), clip.poses.end(), t_s,
@@ -89,7 +91,7 @@ std::vector<float> audio_envelope(const std::string& path, double rate_hz) {
 }
 
 void check_motion(const MotionClip& clip, const robot::Model& model) {
-  const std::string source = clip.source.empty() ? std::string("video") : clip.source;
+  const std::string source = motion_name(clip.source);
   for (const robot::JointSample& s : clip.motion) {
     bool ok = s.q.size() == model.nq();
     for (int i = 0; ok && i < model.nq(); ++i) {

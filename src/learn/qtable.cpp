@@ -12,6 +12,7 @@
 #include "robodance/error.hpp"
 #include "robodance/util/atomic_file.hpp"
 #include "robodance/util/check.hpp"
+#include "robodance/util/fixed.hpp"
 
 namespace robodance::learn {
 namespace {
@@ -30,12 +31,6 @@ std::string read_file(const std::string& path) {
   s << in.rdbuf();
   if (in.bad()) throw Error(path, "read error");
   return s.str();
-}
-
-std::string number(double v) {  // shortest text that reads back as the same double
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
 }
 
 void check_names(const std::vector<std::string>& names, const std::string& what) {
@@ -150,17 +145,17 @@ void save_json(const QTable& table, const std::string& path) {
   out << "{\n  \"format\": \"" << kFormat << "\",\n  \"version\": " << kVersion << ",\n  \"poses\": [";
   for (int i = 0; i < table.size(); ++i) out << (i ? ", " : "") << json(table.pose_names()[std::size_t(i)]).dump();
   out << "],\n  \"fingerprint\": " << json(table.fingerprint()).dump() << ",\n  \"initial_value\": "
-      << number(table.initial_value()) << ",\n  \"params\": {";
+      << util::shortest(table.initial_value()) << ",\n  \"params\": {";
   bool first = true;
   for (const auto& [k, v] : table.params()) {
     if (!std::isfinite(v)) throw Error(path, "learning parameter '" + k + "' is not a finite number");
-    out << (first ? "" : ", ") << json(k).dump() << ": " << number(v);
+    out << (first ? "" : ", ") << json(k).dump() << ": " << util::shortest(v);
     first = false;
   }
   out << "},\n  \"values\": [\n";
   for (int s = 0; s < table.size(); ++s) {
     out << "    [";
-    for (int a = 0; a < table.size(); ++a) out << (a ? ", " : "") << number(table.value(s, a));
+    for (int a = 0; a < table.size(); ++a) out << (a ? ", " : "") << util::shortest(table.value(s, a));
     out << "]" << (s + 1 < table.size() ? "," : "") << "\n";
   }
   out << "  ]";
@@ -174,7 +169,7 @@ void save_json(const QTable& table, const std::string& path) {
     out << "  ],\n  \"reward_sums\": [\n";
     for (int s = 0; s < table.size(); ++s) {
       out << "    [";
-      for (int a = 0; a < table.size(); ++a) out << (a ? ", " : "") << number(table.reward_sum(s, a));
+      for (int a = 0; a < table.size(); ++a) out << (a ? ", " : "") << util::shortest(table.reward_sum(s, a));
       out << "]" << (s + 1 < table.size() ? "," : "") << "\n";
     }
     out << "  ]";
@@ -286,7 +281,7 @@ void save_csv(const QTable& table, const std::string& path) {
   out << '\n';
   for (int s = 0; s < table.size(); ++s) {
     out << table.pose_names()[std::size_t(s)];
-    for (int a = 0; a < table.size(); ++a) out << ',' << number(table.value(s, a));
+    for (int a = 0; a < table.size(); ++a) out << ',' << util::shortest(table.value(s, a));
     out << '\n';
   }
   util::write_text_atomic(path, out.str());

@@ -16,7 +16,7 @@ MotionClip resimulate_clip(robot::MujocoBackend& sim, const Choreography& c, con
   for (std::size_t i = 0; i < c.moves.size(); ++i)
     for (const std::string* name : {&c.moves[i].from_name, &c.moves[i].to_name})
       if (poses.index_of(*name) < 0)
-        throw Error((c.source.empty() ? std::string("video") : c.source) + ": move " + std::to_string(i),
+        throw Error(dance::motion_name(c.source) + ": move " + std::to_string(i),
                     "pose '" + *name + "' is not one of the " + std::to_string(poses.size()) +
                         " poses the video is danced with");
   MotionClip clip = clip_moves(c);

@@ -181,7 +181,7 @@ void render_video(const robot::MujocoBackend& sim, const MotionClip& clip, const
     char buf[96];
     std::snprintf(buf, sizeof buf, "the dance lasts %.6g s, more than %.6g s (24 h): not a dance to draw", duration,
                   kMaxDanceLength_s);
-    throw Error(clip.source.empty() ? std::string(render::kWhat) : clip.source, buf);
+    throw Error(dance::motion_name(clip.source), buf);
   }
   const long frames = std::max(1L, std::lround(duration * cfg.fps));
 

@@ -16,6 +16,7 @@
 #include "robodance/error.hpp"
 #include "robodance/util/atomic_file.hpp"
 #include "robodance/util/check.hpp"
+#include "robodance/util/fixed.hpp"
 
 namespace robodance::robot {
 namespace {
@@ -32,12 +33,6 @@ bool valid_name(const std::string& n) {
   for (char c : n)
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.')) return false;
   return true;
-}
-
-std::string fmt(double v) {
-  char buf[64];
-  auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
 }
 
 /// Where a pose came from, for messages: the prefix ("poses.txt:7: pose
@@ -196,7 +191,7 @@ void save_poses(const std::string& path, const PoseSet& set, const Model& model)
       util::size_error(path, "pose '" + p.name + "': expected", std::size_t(model.nq()), std::size_t(p.q.size()),
                        "joint angles");
     out << p.name << ':';
-    for (Eigen::Index i = 0; i < p.q.size(); ++i) out << (i == model.arm_dof(Arm::left) ? "  " : " ") << fmt(p.q[i]);
+    for (Eigen::Index i = 0; i < p.q.size(); ++i) out << (i == model.arm_dof(Arm::left) ? "  " : " ") << util::shortest(p.q[i]);
     out << '\n';
   }
   util::write_text_atomic(path, out.str());

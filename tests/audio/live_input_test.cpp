@@ -413,6 +413,19 @@ TEST(Pipe, WrongFormatsSayWhatIsWrong) {
             "stdin: NaN or infinite samples at 0.000 s");
 }
 
+// As a WAV file with no frames is refused by name: a session on no audio is a
+// broken pipe upstream, not a finished dance.
+TEST(Pipe, AStreamWithNoFramesIsAnError) {
+  EXPECT_EQ(pipe_error(wav_header(44100, 1, 16, 1, 0)), "stdin: no audio frames (the stream ended after its WAV header)");
+  EXPECT_EQ(pipe_error(wav_header(44100, 1, 16, 1, 0xFFFFFFFFu)),
+            "stdin: no audio frames (the stream ended after its WAV header)");
+  EXPECT_EQ(pipe_error("", RawFormat{RawEncoding::s16le, 44100, 1}),
+            "stdin: no audio frames (the stream ended before its first whole frame)");
+  EXPECT_EQ(pipe_error("\x01", RawFormat{RawEncoding::s16le, 44100, 2}),
+            "stdin: no audio frames (the stream ended before its first whole frame)");
+  EXPECT_EQ(pipe_error(pcm16({0.25f}), RawFormat{RawEncoding::s16le, 44100, 1}), "(no error)");
+}
+
 TEST(Pipe, StalledWriterTimesOut) {
   const std::string header = wav_header(44100, 1, 16, 1, 0xFFFFFFFFu);
   EXPECT_EQ(pipe_error(header + pcm16(std::vector<float>(1000, 0.1f)), std::nullopt, 0.2, true),

@@ -31,6 +31,22 @@ TEST(Fixed, NonFiniteAndHugeValuesAreWrittenNotCut) {
   EXPECT_EQ(big.substr(big.size() - 4), ".000");
 }
 
+TEST(Shortest, ReadsBackAsTheSameDouble) {
+  for (double x : {0.1, 1e9, -2.5e-300, 1.0 / 3.0, 10.0})
+    EXPECT_EQ(std::stod(shortest(x)), x) << shortest(x);
+  EXPECT_EQ(shortest(0.1), "0.1");
+  EXPECT_EQ(shortest(1e9), "1e+09");
+  EXPECT_EQ(shortest(10.0), "10");
+}
+
+TEST(Significant, KeepsTheDigitsAsked) {
+  EXPECT_EQ(significant(1e30), "1e+30");
+  EXPECT_EQ(significant(2512.0), "2.51e+03");
+  EXPECT_EQ(significant(0.5), "0.5");
+  EXPECT_EQ(significant(123456.0, 1), "1e+05");
+  EXPECT_EQ(significant(1.0 / 3.0, 99), "0.33333333333333331");  // clamped to 17
+}
+
 // A C++ global locale with a comma decimal point: what a stream-based
 // formatter (the ones this replaced) would have written "0,125" under.
 struct CommaPoint : std::numpunct<char> {

@@ -52,6 +52,10 @@ MotionClip clip_from(const Choreography& c);
 /// clip_from() makes them; resimulate_clip() adds the simulated motion.
 MotionClip clip_moves(const Choreography& c);
 
+/// The name errors about a clip's motion give: its source file (a
+/// clip's or its choreography's `source`), or "video" when it was danced here.
+std::string motion_name(const std::string& source);
+
 /// The pose shown at t_s (the last label at or before t_s; "" before the first).
 const std::string& pose_at(const MotionClip& clip, Seconds t_s);
 /// The pose that follows the one shown at t_s (the first label after t_s),

@@ -25,4 +25,12 @@ inline std::string shortest(double x) {
   return r.ec == std::errc{} ? std::string(buf, r.ptr) : std::string("?");
 }
 
+/// x in `digits` significant digits ("1e+30", "2.5e+03"): a magnitude in
+/// a message, where all the digits would hide it.
+inline std::string significant(double x, int digits = 3) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, std::clamp(digits, 1, 17));
+  return r.ec == std::errc{} ? std::string(buf, r.ptr) : std::string("?");
+}
+
 }  // namespace robodance::util

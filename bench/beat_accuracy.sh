@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Beat-tracking accuracy and speed, one table:
 #   - accuracy: ../shared/corpus/score.py (mir_eval) on the shared corpus for
-#     `robodance beats --method learned`, its causal `--realtime`,
+#     `robodance beats --method committee`, `--method learned`, its causal `--realtime`,
 #     `--method multifeature`, `--method paper` and `aubio beat`
 #     (per-style tables from score.py first, then the summary);
 #   - speed: wall and CPU time (best of 3) of each beat command on one 5-minute
@@ -10,12 +10,13 @@
 # Usage: bench/beat_accuracy.sh [CORPUS_DIR]
 # Environment (each command takes '{wav}' where the file goes):
 #   ROBODANCE   the CLI (default: build/release/robodance)
+#   COMMITTEE_BEATS COMMITTEE_TEMPO  committee commands (default: ... --method committee)
 #   LEARNED_BEATS LEARNED_TEMPO  learned-method commands (default: ... --method learned)
 #   CAUSAL_BEATS CAUSAL_TEMPO    its causal tracker (default: ... --method learned --realtime)
 #   MF_BEATS    MF_TEMPO     multifeature commands (default: $ROBODANCE beats/tempo ... --method multifeature)
 #   PAPER_BEATS PAPER_TEMPO  paper-method commands
 #   AUBIO_BEATS AUBIO_TEMPO  aubio's (default: aubio beat {wav} / aubio tempo {wav})
-#   SKIP        space-separated tracker names to leave out (learned causal multifeature paper aubio)
+#   SKIP        space-separated tracker names to leave out (committee learned causal multifeature paper aubio)
 set -euo pipefail
 
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -23,6 +24,8 @@ corpus=${1:-$here/../shared/corpus/synth}
 score=$(dirname "$corpus")/score.py
 python=/usr/bin/python3
 ROBODANCE=${ROBODANCE:-$here/build/release/robodance}
+COMMITTEE_BEATS=${COMMITTEE_BEATS:-"$ROBODANCE beats {wav} --method committee"}
+COMMITTEE_TEMPO=${COMMITTEE_TEMPO:-"$ROBODANCE tempo {wav} --method committee"}
 LEARNED_BEATS=${LEARNED_BEATS:-"$ROBODANCE beats {wav} --method learned"}
 LEARNED_TEMPO=${LEARNED_TEMPO:-"$ROBODANCE tempo {wav} --method learned"}
 CAUSAL_BEATS=${CAUSAL_BEATS:-"$ROBODANCE beats {wav} --method learned --realtime"}
@@ -60,7 +63,7 @@ time_cmd() {
 }
 
 names=()
-for spec in "learned|$LEARNED_BEATS|$LEARNED_TEMPO" "causal|$CAUSAL_BEATS|$CAUSAL_TEMPO" "multifeature|$MF_BEATS|$MF_TEMPO" "paper|$PAPER_BEATS|$PAPER_TEMPO" "aubio|$AUBIO_BEATS|$AUBIO_TEMPO"; do
+for spec in "committee|$COMMITTEE_BEATS|$COMMITTEE_TEMPO" "learned|$LEARNED_BEATS|$LEARNED_TEMPO" "causal|$CAUSAL_BEATS|$CAUSAL_TEMPO" "multifeature|$MF_BEATS|$MF_TEMPO" "paper|$PAPER_BEATS|$PAPER_TEMPO" "aubio|$AUBIO_BEATS|$AUBIO_TEMPO"; do
   IFS='|' read -r name beats tempo <<<"$spec"
   [[ " $SKIP " == *" $name "* ]] && continue
   names+=("$name")

@@ -2,6 +2,7 @@
 // by the method asked for. Every method streams the file (bounded memory).
 #include "robodance/audio/decoder.hpp"
 #include "robodance/beat/beats.hpp"
+#include "robodance/beat/committee.hpp"
 #include "robodance/beat/learned.hpp"
 #include "robodance/beat/multifeature.hpp"
 #include "robodance/beat/paper.hpp"
@@ -14,7 +15,7 @@ Beats analyse_file(const std::string& path, const AnalyseConfig& cfg) {
   scfg.on_progress = cfg.on_progress;
   // The causal tracker of the learned method is its causal network with the
   // DBN filtered forward; every other method's is the paper's two-state model.
-  if (cfg.realtime && cfg.method == Method::learned) {
+  if (cfg.realtime && causal_is_learned(cfg.method)) {
     const auto net = BeatNetwork::load_default_causal();
     scfg.sample_rate = net->features().sample_rate;
     audio::MonoStream stream(path, scfg);
@@ -25,6 +26,14 @@ Beats analyse_file(const std::string& path, const AnalyseConfig& cfg) {
     PaperConfig pcfg;
     pcfg.tracker.sample_rate = cfg.sample_rate;
     return track_paper(stream, pcfg);
+  }
+  if (cfg.method == Method::committee) {
+    CommitteeConfig ccfg;
+    ccfg.sample_rate = cfg.sample_rate;
+    CommitteeResult r = track_committee(path, ccfg, cfg.on_progress);
+    Beats kept = std::move(r.members[r.chosen]);
+    kept.kept_tracker = r.names[r.chosen];
+    return kept;
   }
   if (cfg.method == Method::learned) {
     const auto net = BeatNetwork::load_default();

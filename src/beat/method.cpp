@@ -7,8 +7,14 @@ Method parse_method(const std::string& name) {
   if (name == "paper") return Method::paper;
   if (name == "multifeature") return Method::multifeature;
   if (name == "learned") return Method::learned;
+  if (name == "committee") return Method::committee;
   if (name == "default") return default_method;
-  throw Error("--method", "unknown beat method '" + name + "' (paper, multifeature, learned, default)");
+  throw Error("--method", "unknown beat method '" + name + "' (paper, multifeature, learned, committee, default)");
+}
+
+const std::vector<std::string>& method_names() {
+  static const std::vector<std::string> names{"paper", "multifeature", "learned", "committee", "default"};
+  return names;
 }
 
 const char* to_string(Method m) {
@@ -16,6 +22,7 @@ const char* to_string(Method m) {
     case Method::paper: return "paper";
     case Method::multifeature: return "multifeature";
     case Method::learned: return "learned";
+    case Method::committee: return "committee";
   }
   return "?";
 }

@@ -33,8 +33,9 @@ void add_analysis_options(CLI::App* cmd, BeatOptions& o) {
   cmd->add_option("--method", o.method,
                   "paper: the paper's Davies two-state tracker; multifeature: multi-band onsets and joint "
                   "tempo/phase decoding over the whole file; learned: a trained beat network and a tempo-phase DBN; "
+                  "committee: learned, its causal tracker and multifeature, keeping the beats the others agree with most; "
                   "default: " + std::string(beat::to_string(beat::default_method)))
-      ->check(CLI::IsMember({"paper", "multifeature", "learned", "default"}))
+      ->check(CLI::IsMember(beat::method_names()))
       ->capture_default_str();
   cmd->add_flag("--realtime", o.realtime, "The causal streaming tracker's beats (each predicted from the past 6 s)");
   cmd->add_option("-j,--jobs", o.jobs, "Files analysed in parallel")->check(CLI::Range(1, 64))->capture_default_str();
@@ -62,6 +63,7 @@ nlohmann::json to_json(const std::string& file, const beat::Beats& b, const beat
   j["tempo_curve"] = nlohmann::json::array();
   for (const auto& p : b.tempo_curve) j["tempo_curve"].push_back({round_ms(p.time_s), std::round(p.bpm * 100.0) / 100.0});
   j["silent"] = b.silent;
+  if (!b.kept_tracker.empty()) j["kept_tracker"] = b.kept_tracker;
   return j;
 }
 
@@ -153,7 +155,7 @@ void register_beat_commands(CLI::App& app) {
   auto* p = app.add_subcommand("plot", "Draw the paper's Figure 2 for a file: waveform, STFT, onset function, beats");
   p->add_option("FILE", plot_file, "Audio file")->required();
   p->add_option("-o,--output", plot_out, "PNG to write")->required();
-  p->add_option("--method", plot_method, "Beat method")->check(CLI::IsMember({"paper", "multifeature", "learned", "default"}));
+  p->add_option("--method", plot_method, "Beat method")->check(CLI::IsMember(beat::method_names()));
   p->callback([] {
     check_outputs({plot_file}, {plot_out});
     beat::AnalyseConfig cfg;

@@ -101,8 +101,8 @@ learn::LearningResult run_learning(robot::Backend& backend, const robot::PoseSet
 
 void add_common(CLI::App* c, std::string& file, std::string& method, std::string& poses, std::string& backend) {
   c->add_option("FILE", file, "Music file")->required();
-  c->add_option("--method", method, "Beat method (paper, multifeature, learned, default)")
-      ->check(CLI::IsMember({"paper", "multifeature", "learned", "default"}))
+  c->add_option("--method", method, "Beat method (paper, multifeature, learned, committee, default)")
+      ->check(CLI::IsMember(beat::method_names()))
       ->capture_default_str();
   c->add_option("--poses", poses, "Pose file (default: the shipped 21 Baxter poses)");
   c->add_option("--backend", backend, "Robot: " + backend_names())->capture_default_str();

@@ -61,7 +61,7 @@ void run_live(const LiveOptions& o) {
   audio::LiveConfig in_cfg;
   in_cfg.timeout_s = o.timeout_s;
   dance::LiveSessionConfig session_cfg;
-  if (o.method == "learned" || (o.method == "default" && beat::default_method == beat::Method::learned))
+  if (beat::causal_is_learned(beat::parse_method(o.method)))
     session_cfg.network = beat::BeatNetwork::load_default_causal();
   dance::LiveSession session(session_cfg);
   in_cfg.sample_rate = session.sample_rate();
@@ -192,9 +192,9 @@ void register_live_command(CLI::App& app) {
   c->add_option("--log", o.log, "Session log (JSON Lines, written as it happens: beats, tempo, moves, rewards)");
   c->add_flag("--list-devices", o.list_devices, "List the capture devices and exit");
   c->add_option("--method", o.method,
-                "Causal tracker: paper (Davies two-state model) or learned (causal beat network + DBN filter); "
-                "default: " + std::string(beat::to_string(beat::default_method) == std::string("learned") ? "learned" : "paper"))
-      ->check(CLI::IsMember({"paper", "multifeature", "learned", "default"}))
+                "Causal tracker: paper (Davies two-state model; multifeature too) or learned (causal beat network + DBN "
+                "filter; committee too); default: " + std::string(beat::causal_is_learned(beat::default_method) ? "learned" : "paper"))
+      ->check(CLI::IsMember(beat::method_names()))
       ->capture_default_str();
   c->callback([] { run_live(o); });
 }

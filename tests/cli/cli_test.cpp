@@ -112,6 +112,18 @@ TEST_F(Cli, JsonHasBpmBeatsTempoCurveAndMeter) {
   EXPECT_EQ(j.at("meter").get<int>(), 4);
 }
 
+TEST_F(Cli, CommitteeJsonNamesTheTrackerItKept) {
+  auto r = run_command(kCli + " beats " + q(wav_) + " --method committee --format json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j.at("method"), "committee");
+  const std::string kept = j.at("kept_tracker");
+  EXPECT_TRUE(kept == "learned" || kept == "learned causal" || kept == "multifeature") << kept;
+  EXPECT_NEAR(j.at("bpm").get<double>(), 120.0, 1.0);
+  // The other methods have no such field.
+  EXPECT_FALSE(nlohmann::json::parse(run_command(kCli + " beats " + q(wav_) + " --format json").out).contains("kept_tracker"));
+}
+
 TEST_F(Cli, CsvHasAHeaderAndARowPerBeat) {
   auto r = run_command(kCli + " beats " + q(wav_) + " --format csv");
   ASSERT_EQ(r.status, 0) << r.err;

@@ -13,9 +13,17 @@ namespace robodance::beat {
 enum class Method {
   paper,       ///< Davies & Plumbley two-state model on the complex-domain onset function (the paper, section 4)
   multifeature, ///< DSP: multi-band flux + complex-domain onsets, joint tempo/phase decoding over the whole file
-  learned       ///< a trained beat/downbeat network (TCN) decoded by a tempo-phase DBN (learned.hpp)
+  learned,      ///< a trained beat/downbeat network (TCN) decoded by a tempo-phase DBN (learned.hpp)
+  committee     ///< learned, its causal tracker and multifeature; the one the others agree with most (committee.hpp)
 };
-Method parse_method(const std::string& name);  ///< "paper" | "multifeature" | "learned" | "default"; throws Error
+/// "paper" | "multifeature" | "learned" | "committee" | "default"; throws Error
+Method parse_method(const std::string& name);
+/// The names parse_method() takes, "default" last.
+const std::vector<std::string>& method_names();
+/// Whether the causal tracker (`--realtime`, `live`) of method m is the
+/// learned one (its causal network and the DBN filtered forward); else it
+/// is the paper's two-state model.
+constexpr bool causal_is_learned(Method m) { return m == Method::learned || m == Method::committee; }
 /// The method `default` means.
 constexpr Method default_method = Method::multifeature;
 const char* to_string(Method m);
@@ -34,6 +42,9 @@ struct Beats {
   std::vector<Seconds> downbeats_s;  ///< bar starts where known (may be empty)
   Seconds duration_s = 0.0;          ///< of the analysed audio
   bool silent = false;               ///< no onsets at all: times_s is empty on purpose
+  /// The committee method: the tracker whose beats these are ("learned",
+  /// "learned causal", "multifeature"); empty for the other methods.
+  std::string kept_tracker;
 };
 
 struct AnalyseConfig {

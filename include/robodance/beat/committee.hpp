@@ -46,7 +46,7 @@ struct CommitteeConfig {
 };
 
 /// The members' beats for `path` and the index of the one the committee
-/// keeps: each member streams the file itself (bounded memory).
+/// keeps. The file is decoded once and streamed into all three (bounded memory).
 struct CommitteeResult {
   std::vector<std::string> names;  ///< "learned", "learned causal", "multifeature"
   std::vector<Beats> members;

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "robodance/audio/decoder.hpp"
+#include "robodance/beat/block_tracker.hpp"
 #include "robodance/beat/learned.hpp"
 #include "robodance/beat/multifeature.hpp"
 #include "robodance/util/check.hpp"
@@ -57,40 +58,38 @@ std::size_t most_agreed(const std::vector<std::vector<Seconds>>& candidates, con
 CommitteeResult track_committee(const std::string& path, const CommitteeConfig& cfg,
                                 const std::function<void(double, double)>& on_progress) {
   cfg.agreement.validate();
+  const auto net = BeatNetwork::load_default();
+  const auto causal_net = BeatNetwork::load_default_causal();
+  MultifeatureConfig mf;
+  mf.sample_rate = cfg.sample_rate;
+  std::vector<std::unique_ptr<BlockTracker>> members;
+  members.push_back(learned_block_tracker(*net, LearnedConfig{}));
+  members.push_back(learned_causal_block_tracker(causal_net, LearnedTrackerConfig{}));
+  members.push_back(multifeature_block_tracker(mf));
+
+  // One decode for the members that take the same rate (with the shipped
+  // networks, all three): the file is read once, not three times.
   CommitteeResult r;
-  // Progress runs over the three passes, a third each.
-  const auto pass = [&](int k) {
+  r.names = {"learned", "learned causal", "multifeature"};
+  r.members.resize(members.size());
+  std::vector<int> rates;
+  for (const auto& m : members)
+    if (std::find(rates.begin(), rates.end(), m->sample_rate()) == rates.end()) rates.push_back(m->sample_rate());
+  for (std::size_t k = 0; k < rates.size(); ++k) {
     audio::StreamConfig s;
+    s.sample_rate = rates[k];
+    const double passes = double(rates.size());
     if (on_progress)
-      s.on_progress = [&on_progress, k](double read_s, double duration_s) {
-        on_progress((k * duration_s + read_s) / 3.0, duration_s);
+      s.on_progress = [&on_progress, k, passes](double read_s, double duration_s) {
+        on_progress((double(k) * duration_s + read_s) / passes, duration_s);
       };
-    return s;
-  };
-  {
-    const auto net = BeatNetwork::load_default();
-    audio::StreamConfig s = pass(0);
-    s.sample_rate = net->features().sample_rate;
     audio::MonoStream stream(path, s);
-    r.members.push_back(track_learned(stream, *net));
-    r.names.emplace_back("learned");
-  }
-  {
-    const auto net = BeatNetwork::load_default_causal();
-    audio::StreamConfig s = pass(1);
-    s.sample_rate = net->features().sample_rate;
-    audio::MonoStream stream(path, s);
-    r.members.push_back(track_learned_causal(stream, net));
-    r.names.emplace_back("learned causal");
-  }
-  {
-    audio::StreamConfig s = pass(2);
-    s.sample_rate = cfg.sample_rate;
-    audio::MonoStream stream(path, s);
-    MultifeatureConfig m;
-    m.sample_rate = cfg.sample_rate;
-    r.members.push_back(track_multifeature(stream, m));
-    r.names.emplace_back("multifeature");
+    std::vector<BlockTracker*> these;
+    std::vector<std::size_t> index;
+    for (std::size_t i = 0; i < members.size(); ++i)
+      if (members[i]->sample_rate() == rates[k]) these.push_back(members[i].get()), index.push_back(i);
+    std::vector<Beats> got = track_blocks(stream, these);
+    for (std::size_t j = 0; j < got.size(); ++j) r.members[index[j]] = std::move(got[j]);
   }
   std::vector<std::vector<Seconds>> times;
   for (const Beats& b : r.members) times.push_back(b.times_s);

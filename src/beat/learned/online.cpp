@@ -7,6 +7,7 @@
 
 #include "dbn_model.hpp"
 #include "robodance/audio/decoder.hpp"
+#include "robodance/beat/block_tracker.hpp"
 #include "robodance/error.hpp"
 #include "robodance/util/check.hpp"
 
@@ -197,24 +198,43 @@ Beats track_learned_causal(std::span<const float> samples, std::shared_ptr<const
 
 Beats track_learned_causal(audio::MonoStream& stream, std::shared_ptr<const BeatNetwork> net,
                            const LearnedTrackerConfig& cfg) {
-  LearnedTracker tracker(net, cfg);
-  if (stream.sample_rate() != tracker.sample_rate())
+  const auto tracker = learned_causal_block_tracker(std::move(net), cfg);
+  if (stream.sample_rate() != tracker->sample_rate())
     throw Error("learned tracker", "stream at " + std::to_string(stream.sample_rate()) + " Hz, the network needs " +
-                                       std::to_string(tracker.sample_rate()));
-  const std::size_t hop = std::size_t(tracker.hop());
-  std::vector<float> pending;
-  std::vector<Seconds> times;
-  std::size_t samples = 0;
-  for (auto block = stream.next(); !block.empty(); block = stream.next()) {
-    samples += block.size();
-    pending.insert(pending.end(), block.begin(), block.end());
+                                       std::to_string(tracker->sample_rate()));
+  BlockTracker* const one[] = {tracker.get()};
+  return std::move(track_blocks(stream, one)[0]);
+}
+
+namespace {
+class CausalBlocks final : public BlockTracker {
+ public:
+  CausalBlocks(std::shared_ptr<const BeatNetwork> net, const LearnedTrackerConfig& cfg)
+      : tracker_(std::move(net), cfg), hop_(std::size_t(tracker_.hop())) {}
+  int sample_rate() const override { return tracker_.sample_rate(); }
+  void push(std::span<const float> samples) override {
+    samples_ += samples.size();
+    pending_.insert(pending_.end(), samples.begin(), samples.end());
     std::size_t used = 0;
-    for (; used + hop <= pending.size(); used += hop)
-      for (const TrackedBeat& b : tracker.push_audio(std::span<const float>(pending).subspan(used, hop)))
-        times.push_back(b.time_s);
-    pending.erase(pending.begin(), pending.begin() + long(used));
+    for (; used + hop_ <= pending_.size(); used += hop_)
+      for (const TrackedBeat& b : tracker_.push_audio(std::span<const float>(pending_).subspan(used, hop_)))
+        times_.push_back(b.time_s);
+    pending_.erase(pending_.begin(), pending_.begin() + long(used));
   }
-  return collect(tracker, times, double(samples) / tracker.sample_rate());
+  Beats finish() override { return collect(tracker_, times_, double(samples_) / tracker_.sample_rate()); }
+
+ private:
+  LearnedTracker tracker_;
+  std::size_t hop_;
+  std::vector<float> pending_;  ///< less than a hop, kept for the next block
+  std::vector<Seconds> times_;
+  std::size_t samples_ = 0;
+};
+}  // namespace
+
+std::unique_ptr<BlockTracker> learned_causal_block_tracker(std::shared_ptr<const BeatNetwork> net,
+                                                           const LearnedTrackerConfig& cfg) {
+  return std::make_unique<CausalBlocks>(std::move(net), cfg);
 }
 
 }  // namespace robodance::beat

@@ -6,6 +6,7 @@
 
 #include "../checks.hpp"
 #include "robodance/audio/decoder.hpp"
+#include "robodance/beat/block_tracker.hpp"
 #include "robodance/beat/learned.hpp"
 #include "robodance/error.hpp"
 
@@ -115,15 +116,36 @@ Beats track_learned(audio::MonoStream& stream, const BeatNetwork& net, const Lea
   if (stream.sample_rate() != sc.sample_rate)
     throw Error("learned tracker", "stream at " + std::to_string(stream.sample_rate()) + " Hz, the network needs " +
                                        std::to_string(sc.sample_rate));
-  LogSpectrogram spec(sc);
-  FeatureMatrix m;
-  std::size_t samples = 0;
-  for (auto block = stream.next(); !block.empty(); block = stream.next()) {
-    samples += block.size();
-    spec.push_samples(block, m);
+  const auto tracker = learned_block_tracker(net, cfg);
+  BlockTracker* const one[] = {tracker.get()};
+  return std::move(track_blocks(stream, one)[0]);
+}
+
+namespace {
+class LearnedBlocks final : public BlockTracker {
+ public:
+  LearnedBlocks(const BeatNetwork& net, const LearnedConfig& cfg) : net_(net), cfg_(cfg), spec_(net.features()) {}
+  int sample_rate() const override { return net_.features().sample_rate; }
+  void push(std::span<const float> samples) override {
+    samples_ += samples.size();
+    spec_.push_samples(samples, m_);
   }
-  m.bands = spec.bands();  // a stream too short for one hop still has bands
-  return decode(m, double(samples) / sc.sample_rate, net, cfg);
+  Beats finish() override {
+    m_.bands = spec_.bands();  // a stream too short for one hop still has bands
+    return decode(m_, double(samples_) / net_.features().sample_rate, net_, cfg_);
+  }
+
+ private:
+  const BeatNetwork& net_;
+  LearnedConfig cfg_;
+  LogSpectrogram spec_;
+  FeatureMatrix m_;
+  std::size_t samples_ = 0;
+};
+}  // namespace
+
+std::unique_ptr<BlockTracker> learned_block_tracker(const BeatNetwork& net, const LearnedConfig& cfg) {
+  return std::make_unique<LearnedBlocks>(net, cfg);
 }
 
 Beats track_learned(std::span<const float> samples, const BeatNetwork& net, const LearnedConfig& cfg) {

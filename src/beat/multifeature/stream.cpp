@@ -1,6 +1,7 @@
 // track_multifeature on an audio stream: the samples flow through the onset
 // detector block by block and are never kept.
 #include "robodance/audio/decoder.hpp"
+#include "robodance/beat/block_tracker.hpp"
 #include "robodance/beat/multifeature.hpp"
 #include "robodance/error.hpp"
 
@@ -10,14 +11,33 @@ Beats track_multifeature(audio::MonoStream& stream, const MultifeatureConfig& cf
   if (stream.sample_rate() != cfg.sample_rate)
     throw Error(stream.info().path, "stream rate " + std::to_string(stream.sample_rate()) +
                                         " Hz differs from the tracker's " + std::to_string(cfg.sample_rate) + " Hz");
-  MultifeatureOnset onset(cfg);
-  onset.reserve(std::size_t(stream.info().duration_s() * cfg.frame_rate_hz()) + 16);
-  std::size_t samples = 0;
-  for (auto block = stream.next(); !block.empty(); block = stream.next()) {
-    onset.push_samples(block);
-    samples += block.size();
+  const auto tracker = multifeature_block_tracker(cfg, stream.info().duration_s());
+  BlockTracker* const one[] = {tracker.get()};
+  return std::move(track_blocks(stream, one)[0]);
+}
+
+namespace {
+class MultifeatureBlocks final : public BlockTracker {
+ public:
+  MultifeatureBlocks(const MultifeatureConfig& cfg, Seconds expected_s) : cfg_(cfg), onset_(cfg) {
+    if (expected_s > 0.0) onset_.reserve(std::size_t(expected_s * cfg.frame_rate_hz()) + 16);
   }
-  return track_multifeature(onset.features(), double(samples) / cfg.sample_rate, cfg);
+  int sample_rate() const override { return cfg_.sample_rate; }
+  void push(std::span<const float> samples) override {
+    onset_.push_samples(samples);
+    samples_ += samples.size();
+  }
+  Beats finish() override { return track_multifeature(onset_.features(), double(samples_) / cfg_.sample_rate, cfg_); }
+
+ private:
+  MultifeatureConfig cfg_;
+  MultifeatureOnset onset_;
+  std::size_t samples_ = 0;
+};
+}  // namespace
+
+std::unique_ptr<BlockTracker> multifeature_block_tracker(const MultifeatureConfig& cfg, Seconds expected_s) {
+  return std::make_unique<MultifeatureBlocks>(cfg, expected_s);
 }
 
 }  // namespace robodance::beat

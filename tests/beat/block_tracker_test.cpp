@@ -1,0 +1,53 @@
+// Tests of src/beat/block_tracker.cpp and the methods' block trackers: one
+// decode fed to several trackers gives each the beats it finds alone.
+#include "robodance/beat/block_tracker.hpp"
+
+#include <gtest/gtest.h>
+
+#include "robodance/audio/decoder.hpp"
+#include "robodance/beat/learned.hpp"
+#include "robodance/beat/multifeature.hpp"
+#include "support/test_support.hpp"
+
+namespace robodance::beat {
+namespace {
+
+TEST(BlockTracker, OneDecodeGivesEachTrackerItsOwnBeats) {
+  test::TempDir dir;
+  const std::string wav = dir.file("drums.wav");
+  audio::write_wav(wav, test::drum_pattern(96.0, 20.0), 44100, 1);
+  const auto net = BeatNetwork::load_default();
+  const auto causal = BeatNetwork::load_default_causal();
+  const auto a = learned_block_tracker(*net, LearnedConfig{});
+  const auto b = learned_causal_block_tracker(causal, LearnedTrackerConfig{});
+  const auto c = multifeature_block_tracker(MultifeatureConfig{});
+  audio::MonoStream together(wav);
+  BlockTracker* const all[] = {a.get(), b.get(), c.get()};
+  const std::vector<Beats> got = track_blocks(together, all);
+  ASSERT_EQ(got.size(), 3u);
+
+  audio::MonoStream s1(wav), s2(wav), s3(wav);
+  const Beats alone[] = {track_learned(s1, *net), track_learned_causal(s2, causal), track_multifeature(s3)};
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(got[i].times_s, alone[i].times_s) << i;
+    EXPECT_EQ(got[i].bpm, alone[i].bpm) << i;
+    EXPECT_EQ(got[i].downbeats_s, alone[i].downbeats_s) << i;
+    EXPECT_GE(test::beat_f_measure(test::beat_grid(96.0, 20.0), got[i].times_s), 0.9) << i;
+  }
+}
+
+TEST(BlockTracker, ATrackerAtAnotherRateIsRefusedNamingTheFile) {
+  test::TempDir dir;
+  const std::string wav = dir.file("a.wav");
+  audio::write_wav(wav, test::click_track(120.0, 3.0), 44100, 1);
+  MultifeatureConfig at48k;
+  at48k.sample_rate = 48000;
+  const auto t = multifeature_block_tracker(at48k);
+  audio::MonoStream stream(wav);
+  BlockTracker* const one[] = {t.get()};
+  EXPECT_EQ(test::error_of([&] { track_blocks(stream, one); }),
+            wav + ": stream at 44100 Hz, a tracker needs 48000 Hz");
+}
+
+}  // namespace
+}  // namespace robodance::beat

@@ -7,6 +7,7 @@
 #include "robodance/audio/decoder.hpp"
 #include "robodance/beat/learned.hpp"
 #include "robodance/beat/multifeature.hpp"
+#include "robodance/beat/paper.hpp"
 #include "support/test_support.hpp"
 
 namespace robodance::beat {
@@ -21,14 +22,16 @@ TEST(BlockTracker, OneDecodeGivesEachTrackerItsOwnBeats) {
   const auto a = learned_block_tracker(*net, LearnedConfig{});
   const auto b = learned_causal_block_tracker(causal, LearnedTrackerConfig{});
   const auto c = multifeature_block_tracker(MultifeatureConfig{});
+  const auto d = paper_block_tracker(PaperConfig{});
   audio::MonoStream together(wav);
-  BlockTracker* const all[] = {a.get(), b.get(), c.get()};
+  BlockTracker* const all[] = {a.get(), b.get(), c.get(), d.get()};
   const std::vector<Beats> got = track_blocks(together, all);
-  ASSERT_EQ(got.size(), 3u);
+  ASSERT_EQ(got.size(), 4u);
 
-  audio::MonoStream s1(wav), s2(wav), s3(wav);
-  const Beats alone[] = {track_learned(s1, *net), track_learned_causal(s2, causal), track_multifeature(s3)};
-  for (std::size_t i = 0; i < 3; ++i) {
+  audio::MonoStream s1(wav), s2(wav), s3(wav), s4(wav);
+  const Beats alone[] = {track_learned(s1, *net), track_learned_causal(s2, causal), track_multifeature(s3),
+                         track_paper(s4)};
+  for (std::size_t i = 0; i < 4; ++i) {
     EXPECT_EQ(got[i].times_s, alone[i].times_s) << i;
     EXPECT_EQ(got[i].bpm, alone[i].bpm) << i;
     EXPECT_EQ(got[i].downbeats_s, alone[i].downbeats_s) << i;

@@ -36,6 +36,7 @@ class BeatNetwork;
 struct LearnedConfig;
 struct LearnedTrackerConfig;
 struct MultifeatureConfig;
+struct PaperConfig;
 
 /// The learned method offline: the log spectrogram as the blocks come, the
 /// network and the DBN at finish(). `net` must outlive the tracker.
@@ -43,6 +44,8 @@ std::unique_ptr<BlockTracker> learned_block_tracker(const BeatNetwork& net, cons
 /// The learned causal tracker run over the blocks: the beats as it announced them.
 std::unique_ptr<BlockTracker> learned_causal_block_tracker(std::shared_ptr<const BeatNetwork> net,
                                                            const LearnedTrackerConfig& cfg);
+/// The paper's two-state tracker over the blocks: the beats it predicted.
+std::unique_ptr<BlockTracker> paper_block_tracker(const PaperConfig& cfg);
 /// Multifeature: its onset features as the blocks come, the tempo path and
 /// beat decoding at finish(). `expected_s` (0: unknown) sizes the features.
 std::unique_ptr<BlockTracker> multifeature_block_tracker(const MultifeatureConfig& cfg, Seconds expected_s = 0.0);

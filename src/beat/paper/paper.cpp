@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "robodance/audio/decoder.hpp"
+#include "robodance/beat/block_tracker.hpp"
 #include "robodance/error.hpp"
 
 namespace robodance::beat {
@@ -12,11 +13,13 @@ namespace {
 
 // Cuts a stream of blocks of any length into hops for the tracker and
 // collects what it predicts.
-class PaperRun {
+class PaperRun final : public BlockTracker {
  public:
-  explicit PaperRun(const PaperConfig& cfg) : tracker_(cfg.tracker), hop_(cfg.tracker.hop, 0.0f) {}
+  explicit PaperRun(const PaperConfig& cfg)
+      : rate_(cfg.tracker.sample_rate), tracker_(cfg.tracker), hop_(cfg.tracker.hop, 0.0f) {}
+  int sample_rate() const override { return rate_; }
 
-  void feed(std::span<const float> samples) {
+  void push(std::span<const float> samples) override {
     total_samples_ += static_cast<std::int64_t>(samples.size());
     while (!samples.empty()) {
       const std::size_t take = std::min(samples.size(), hop_.size() - fill_);
@@ -27,7 +30,7 @@ class PaperRun {
     }
   }
 
-  Beats finish() {
+  Beats finish() override {
     if (fill_ > 0) {  // the tail: zero-padded to a full hop
       std::fill(hop_.begin() + fill_, hop_.end(), 0.0f);
       push_hop();
@@ -72,6 +75,7 @@ class PaperRun {
     }
   }
 
+  int rate_;
   DaviesTracker tracker_;
   std::vector<float> hop_;
   std::size_t fill_ = 0;
@@ -92,14 +96,19 @@ Beats track_paper(audio::MonoStream& stream, const PaperConfig& cfg) {
                                         " Hz differs from the tracker's " + std::to_string(cfg.tracker.sample_rate) +
                                         " Hz");
   PaperRun run(cfg);
-  for (auto block = stream.next(); !block.empty(); block = stream.next()) run.feed(block);
-  return run.finish();
+  BlockTracker* const one[] = {&run};
+  return std::move(track_blocks(stream, one)[0]);
+}
+
+std::unique_ptr<BlockTracker> paper_block_tracker(const PaperConfig& cfg) {
+  cfg.validate();
+  return std::make_unique<PaperRun>(cfg);
 }
 
 Beats track_paper(std::span<const float> samples, const PaperConfig& cfg) {
   cfg.validate();
   PaperRun run(cfg);
-  run.feed(samples);
+  run.push(samples);
   return run.finish();
 }
 

@@ -8,7 +8,9 @@ Each DIR holds X.wav/.flac/.ogg/.mp3 with X.beats. DIR:even scores only the
 files of even index in sorted order, DIR:odd the others: the committee was
 chosen on valid:even (the held-out MIDI songs) and the synthesised corpus:
 
-  bench/committee_choice.py /work/dev-data/valid:even ../shared/corpus/synth Prints, per committee
+  bench/committee_choice.py /work/dev-data/valid:even ../shared/corpus/synth
+
+Prints, per committee
 (members, agreement measure, margin the others must beat the learned method
 by), mean F and CMLt per DIR and how many files left the learned method.
 """
@@ -54,15 +56,19 @@ def main():
             if audio:
                 files.append((r, audio))
         sets[spec] = files
-    cache = os.path.abspath(a.cache)
+    # One cache folder per build of the binary: a rebuild starts afresh.
+    st = os.stat(a.robodance)
+    cache = os.path.join(os.path.abspath(a.cache), f"{st.st_size}-{st.st_mtime_ns}")
     os.makedirs(cache, exist_ok=True)
 
     def beats_of(audio, t):
         key = os.path.join(cache, os.path.abspath(audio).replace("/", "_") + "." + t)
         if not os.path.exists(key):
-            out = subprocess.run([a.robodance, "beats", audio] + TRACKERS[t], capture_output=True, text=True).stdout
+            p = subprocess.run([a.robodance, "beats", audio] + TRACKERS[t], capture_output=True, text=True)
+            if p.returncode != 0:  # not cached: a failure is not an empty answer
+                sys.exit(f"committee_choice: {audio} ({t}): {p.stderr.strip()}")
             with open(key + ".tmp", "w") as f:
-                f.write(out)
+                f.write(p.stdout)
             os.replace(key + ".tmp", key)
         return times(open(key).read())
 

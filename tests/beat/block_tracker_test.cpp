@@ -1,5 +1,6 @@
 // Tests of src/beat/block_tracker.cpp and the methods' block trackers: one
-// decode fed to several trackers gives each the beats it finds alone.
+// decode fed to several trackers gives each the beats its whole-clip
+// function finds on the same samples.
 #include "robodance/beat/block_tracker.hpp"
 
 #include <gtest/gtest.h>
@@ -19,7 +20,7 @@ TEST(BlockTracker, OneDecodeGivesEachTrackerItsOwnBeats) {
   audio::write_wav(wav, test::drum_pattern(96.0, 20.0), 44100, 1);
   const auto net = BeatNetwork::load_default();
   const auto causal = BeatNetwork::load_default_causal();
-  const auto a = learned_block_tracker(*net, LearnedConfig{});
+  const auto a = learned_block_tracker(net, LearnedConfig{});
   const auto b = learned_causal_block_tracker(causal, LearnedTrackerConfig{});
   const auto c = multifeature_block_tracker(MultifeatureConfig{});
   const auto d = paper_block_tracker(PaperConfig{});
@@ -28,9 +29,11 @@ TEST(BlockTracker, OneDecodeGivesEachTrackerItsOwnBeats) {
   const std::vector<Beats> got = track_blocks(together, all);
   ASSERT_EQ(got.size(), 4u);
 
-  audio::MonoStream s1(wav), s2(wav), s3(wav), s4(wav);
-  const Beats alone[] = {track_learned(s1, *net), track_learned_causal(s2, causal), track_multifeature(s3),
-                         track_paper(s4)};
+  // Each method's whole-clip function, which does not go through a block
+  // tracker: the same beats, bit for bit.
+  const std::vector<float> x = audio::load_mono(wav);
+  const Beats alone[] = {track_learned(x, *net), track_learned_causal(x, causal), track_multifeature(x),
+                         track_paper(x)};
   for (std::size_t i = 0; i < 4; ++i) {
     EXPECT_EQ(got[i].times_s, alone[i].times_s) << i;
     EXPECT_EQ(got[i].bpm, alone[i].bpm) << i;

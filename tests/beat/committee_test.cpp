@@ -37,6 +37,15 @@ TEST(BeatAgreement, KnownFMeasures) {
   EXPECT_DOUBLE_EQ(beat_agreement(a, grid(1.5)), 2.0 * 20 / 80);
 }
 
+TEST(BeatAgreement, AtTheMillisecondAsTheBeatFilesPrintThem) {
+  // mir_eval's window includes its edge: 5.000 and 5.070 match.
+  EXPECT_DOUBLE_EQ(beat_agreement(std::vector<Seconds>{5.0, 6.0}, std::vector<Seconds>{5.07, 6.07}), 1.0);
+  EXPECT_DOUBLE_EQ(beat_agreement(std::vector<Seconds>{5.0, 6.0}, std::vector<Seconds>{5.071, 6.071}), 0.0);
+  // A beat computed a hair before 5 s is printed, and scored, at 5.000.
+  EXPECT_DOUBLE_EQ(beat_agreement(std::vector<Seconds>{4.9999999, 6.0}, std::vector<Seconds>{5.0, 6.0}), 1.0);
+  EXPECT_DOUBLE_EQ(beat_agreement(std::vector<Seconds>{4.9994, 6.0}, std::vector<Seconds>{5.0, 6.0}), 2.0 / 3.0);
+}
+
 TEST(BeatAgreement, TheFirstFiveSecondsAndEmptyListsDoNotCount) {
   const auto a = grid(0.5);
   std::vector<Seconds> early{0.5, 1.0, 1.5, 2.0};
@@ -77,12 +86,13 @@ TEST(Committee, KeepsAMembersBeatsWhole) {
   // member's own, unchanged, and they are the known beats.
   test::TempDir dir;
   const std::string wav = dir.file("drums.wav");
-  audio::write_wav(wav, test::drum_pattern(120.0, 30.0), 44100, 1);
+  // The first beat at 0.53 s: no beat sits on the 5 s skip.
+  audio::write_wav(wav, test::drum_pattern(120.0, 30.0, 44100, 0.53), 44100, 1);
   const CommitteeResult r = track_committee(wav);
   ASSERT_EQ(r.members.size(), 3u);
   ASSERT_EQ(r.names, (std::vector<std::string>{"learned", "learned causal", "multifeature"}));
   ASSERT_LT(r.chosen, 3u);
-  const auto truth = test::beat_grid(120.0, 30.0);
+  const auto truth = test::beat_grid(120.0, 30.0, 0.53);
   for (std::size_t i = 0; i < 3; ++i)
     EXPECT_GE(test::beat_f_measure(truth, r.members[i].times_s), 0.9) << r.names[i];
   EXPECT_EQ(r.chosen, 0u) << "all agree: the first member (learned) is kept";
@@ -101,6 +111,12 @@ TEST(Committee, KeepsTheMemberTheOthersAgreeWithMost) {
   // is the one whose mean agreement with the other two is highest.
   const std::string ogg = std::string(ROBODANCE_SOURCE_DIR) + "/tests/fixtures/pop909_880_piano.ogg";
   const CommitteeResult r = track_committee(ogg);
+  // The members are the three methods, in order, each as it runs alone.
+  const std::vector<float> x = audio::load_mono(ogg);
+  ASSERT_EQ(r.members.size(), 3u);
+  EXPECT_EQ(r.members[0].times_s, track_learned(x, *BeatNetwork::load_default()).times_s);
+  EXPECT_EQ(r.members[1].times_s, track_learned_causal(x, BeatNetwork::load_default_causal()).times_s);
+  EXPECT_EQ(r.members[2].times_s, track_multifeature(x).times_s);
   std::vector<std::vector<Seconds>> times;
   for (const Beats& m : r.members) times.push_back(m.times_s);
   EXPECT_EQ(r.chosen, most_agreed(times));

@@ -127,6 +127,36 @@ TEST(LearnedTracker, AnnouncesTheBeatsOfADrumPatternBeforeTheySound) {
   }
 }
 
+TEST(LearnedTracker, AnnouncesNoBeatsOnSilence) {
+  // The network's biases give digital silence an activation of its own and
+  // the filter is sure of some tempo on it: without the quiet rule this
+  // announced 8 beats in 20 s of silence.
+  const auto net = BeatNetwork::load_default_causal();
+  const Beats b = track_learned_causal(std::vector<float>(44100 * 20, 0.0f), net);
+  EXPECT_TRUE(b.times_s.empty()) << b.times_s.size() << " beats, the first at " << b.times_s.front();
+  EXPECT_TRUE(b.silent);
+}
+
+TEST(LearnedTracker, StopsWhenTheMusicStopsAndPicksItUpAgain) {
+  const auto net = BeatNetwork::load_default_causal();
+  const LearnedTrackerConfig cfg;
+  // 15 s of drums, 8 s of silence, 15 s of drums (its beats from 23.5 s).
+  std::vector<float> x = test::drum_pattern(120.0, 15.0);
+  x.resize(std::size_t(44100 * 23), 0.0f);
+  const auto again = test::drum_pattern(120.0, 15.0);
+  x.insert(x.end(), again.begin(), again.end());
+  const Beats b = track_learned_causal(x, net, cfg);
+  // The drums' last hit is at 14.5 s and rings for well under a second.
+  for (double t : b.times_s)
+    EXPECT_FALSE(t > 15.0 + cfg.quiet_s + cfg.announce_ahead_s && t < 23.0) << "a beat in the silence at " << t;
+  std::vector<double> second, ref;
+  for (double t : b.times_s)
+    if (t > 27.0) second.push_back(t);
+  for (double t : test::beat_grid(120.0, 23.0 + 15.0, 23.5))
+    if (t > 27.0) ref.push_back(t);
+  EXPECT_GE(test::beat_f_measure(ref, second), 0.9) << "the beat is found again after the break";
+}
+
 TEST(LearnedTracker, RefusesAModelThatLooksAhead) {
   // Braces: with parentheses clang reads a declaration of a variable named BeatNetwork::load_default.
   EXPECT_THROW(LearnedTracker{BeatNetwork::load_default()}, Error);

@@ -39,8 +39,8 @@ struct MultifeatureConfig;
 struct PaperConfig;
 
 /// The learned method offline: the log spectrogram as the blocks come, the
-/// network and the DBN at finish(). `net` must outlive the tracker.
-std::unique_ptr<BlockTracker> learned_block_tracker(const BeatNetwork& net, const LearnedConfig& cfg);
+/// network and the DBN at finish().
+std::unique_ptr<BlockTracker> learned_block_tracker(std::shared_ptr<const BeatNetwork> net, const LearnedConfig& cfg);
 /// The learned causal tracker run over the blocks: the beats as it announced them.
 std::unique_ptr<BlockTracker> learned_causal_block_tracker(std::shared_ptr<const BeatNetwork> net,
                                                            const LearnedTrackerConfig& cfg);

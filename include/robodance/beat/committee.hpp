@@ -27,7 +27,9 @@ struct AgreementConfig {
 
 /// The F-measure of `a` against `b` (symmetric): 2 * matched / (|a| + |b|),
 /// each beat matched at most once, after skipping the first skip_s. 0 when
-/// either is empty after the skip. Both ascending.
+/// either is empty after the skip. Both ascending. Times are compared at the
+/// millisecond, as the beat files print them and as the committee was
+/// chosen from them (window and skip too: whole milliseconds).
 double beat_agreement(std::span<const Seconds> a, std::span<const Seconds> b, const AgreementConfig& cfg = {});
 
 /// The candidate with the highest mean agreement with all the others (the

@@ -303,6 +303,16 @@ struct LearnedTrackerConfig {
   Seconds warmup_s = 2.0;
   double min_confidence = 0.2;
   double min_beat_gap = 0.6;  ///< an announced beat closer than this x period to the last is a duplicate
+  /// No announcement while no frame of the last quiet_s was heard: before
+  /// the music starts and once it has stopped. The filter's posterior is
+  /// normalised whatever it hears, and the network's biases give digital
+  /// silence an activation of its own, so on silence the filter is as sure
+  /// of some tempo as on music. A frame is heard when a band reaches
+  /// silence_band (LearnedConfig's, about -100 dB) and its beat activation
+  /// dbn.threshold: the offline decoder's two silence rules, causal. A few
+  /// beat periods at the slowest tempo, so a quiet bar keeps the beat.
+  Seconds quiet_s = 3.0;
+  float silence_band = 0.01f;
   void validate() const;       ///< throws Error("learned tracker: <field> ...")
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 
 #include "robodance/audio/decoder.hpp"
@@ -17,21 +18,32 @@ void AgreementConfig::validate() const {
   if (!(skip_s >= 0.0 && std::isfinite(skip_s))) util::field_error("beat committee", "skip_s", ">= 0 s", skip_s);
 }
 
-double beat_agreement(std::span<const Seconds> a, std::span<const Seconds> b, const AgreementConfig& cfg) {
+namespace {
+// Times at the millisecond the beat files are written with (util::fixed):
+// the vote is then the one bench/committee_choice.py computes from the
+// printed beats, and a beat computed as 4.9999999 s is at 5 s, as printed,
+// not skipped as before the start.
+std::vector<std::int64_t> millis_from(std::span<const Seconds> x, Seconds skip_s) {
+  std::vector<std::int64_t> out;
+  const auto skip_ms = std::llround(skip_s * 1000.0);
+  for (Seconds t : x)
+    if (const auto ms = std::llround(t * 1000.0); ms >= skip_ms) out.push_back(ms);
+  return out;
+}
+}  // namespace
+
+double beat_agreement(std::span<const Seconds> a_s, std::span<const Seconds> b_s, const AgreementConfig& cfg) {
   cfg.validate();
-  const auto after = [&](std::span<const Seconds> x) {
-    return x.subspan(std::size_t(std::lower_bound(x.begin(), x.end(), cfg.skip_s) - x.begin()));
-  };
-  a = after(a);
-  b = after(b);
+  const auto a = millis_from(a_s, cfg.skip_s), b = millis_from(b_s, cfg.skip_s);
   if (a.empty() || b.empty()) return 0.0;
-  // Greedy in time order: with the window well under half a beat period two
-  // beats of one tracker never compete for the same beat of the other, so
-  // this is the one-to-one matching mir_eval finds.
+  // Greedy in time order: for two ascending lists this is a largest
+  // one-to-one matching, the one mir_eval finds. Whole milliseconds, so the
+  // window's edge is exact: 5.000 and 5.070 match at +-70 ms, as mir_eval has it.
+  const auto w = std::llround(cfg.window_s * 1000.0);
   std::size_t i = 0, j = 0, matched = 0;
   while (i < a.size() && j < b.size()) {
-    const double d = a[i] - b[j];
-    if (std::abs(d) <= cfg.window_s) ++matched, ++i, ++j;
+    const auto d = a[i] - b[j];
+    if (std::llabs(d) <= w) ++matched, ++i, ++j;
     else if (d < 0) ++i;
     else ++j;
   }
@@ -63,7 +75,7 @@ CommitteeResult track_committee(const std::string& path, const CommitteeConfig& 
   MultifeatureConfig mf;
   mf.sample_rate = cfg.sample_rate;
   std::vector<std::unique_ptr<BlockTracker>> members;
-  members.push_back(learned_block_tracker(*net, LearnedConfig{}));
+  members.push_back(learned_block_tracker(net, LearnedConfig{}));
   members.push_back(learned_causal_block_tracker(causal_net, LearnedTrackerConfig{}));
   members.push_back(multifeature_block_tracker(mf));
 

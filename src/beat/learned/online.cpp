@@ -97,6 +97,7 @@ void LearnedTrackerConfig::validate() const {
   if (!(warmup_s >= 0.0 && warmup_s <= 60.0)) check.fail("warmup_s", "in 0..60 s", warmup_s);
   if (!(min_confidence >= 0.0 && min_confidence <= 1.0)) check.fail("min_confidence", "in 0..1", min_confidence);
   if (!(min_beat_gap > 0.0 && min_beat_gap < 1.0)) check.fail("min_beat_gap", "in (0, 1)", min_beat_gap);
+  if (!(quiet_s > 0.0 && quiet_s <= 60.0)) check.fail("quiet_s", "in (0, 60] s", quiet_s);
 }
 
 struct LearnedTracker::Impl {
@@ -108,6 +109,7 @@ struct LearnedTracker::Impl {
   double fps, offset_s;
   std::int64_t samples = 0;
   Seconds last_announced = -1e300;
+  Seconds last_heard = -1e300;  ///< the last frame whose activation reached dbn.threshold
   float last_activation = 0.0f;
   std::vector<TrackedBeat> out;
 
@@ -135,7 +137,11 @@ struct LearnedTracker::Impl {
     filter.push(act.beat);
     const std::int64_t t = filter.frames() - 1;
     const Seconds now = double(samples) / net->features().sample_rate;
-    if (now < cfg.warmup_s || filter.confidence() < cfg.min_confidence || act.beat != act.beat) return out;
+    if (act.beat >= cfg.dbn.threshold && !frame.empty() && *std::max_element(frame.begin(), frame.end()) >= cfg.silence_band)
+      last_heard = now;
+    if (now < cfg.warmup_s || now - last_heard > cfg.quiet_s || filter.confidence() < cfg.min_confidence ||
+        act.beat != act.beat)
+      return out;
     const double next = double(t + filter.frames_to_next_beat());
     const Seconds when = next / fps + offset_s;
     const double period_s = filter.beat_period() / fps;

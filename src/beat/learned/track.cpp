@@ -109,22 +109,12 @@ Beats decode(const FeatureMatrix& m, Seconds duration_s, const BeatNetwork& net,
   }
   return beats_from_activations(net.run(m), duration_s, cfg);
 }
-}  // namespace
 
-Beats track_learned(audio::MonoStream& stream, const BeatNetwork& net, const LearnedConfig& cfg) {
-  const SpectrogramConfig& sc = net.features();
-  if (stream.sample_rate() != sc.sample_rate)
-    throw Error("learned tracker", "stream at " + std::to_string(stream.sample_rate()) + " Hz, the network needs " +
-                                       std::to_string(sc.sample_rate));
-  const auto tracker = learned_block_tracker(net, cfg);
-  BlockTracker* const one[] = {tracker.get()};
-  return std::move(track_blocks(stream, one)[0]);
-}
-
-namespace {
+// The spectrogram as the blocks come; the network and the DBN at the end.
 class LearnedBlocks final : public BlockTracker {
  public:
-  LearnedBlocks(const BeatNetwork& net, const LearnedConfig& cfg) : net_(net), cfg_(cfg), spec_(net.features()) {}
+  LearnedBlocks(const BeatNetwork& net, std::shared_ptr<const BeatNetwork> owner, const LearnedConfig& cfg)
+      : net_(net), owner_(std::move(owner)), cfg_(cfg), spec_(net.features()) {}
   int sample_rate() const override { return net_.features().sample_rate; }
   void push(std::span<const float> samples) override {
     samples_ += samples.size();
@@ -137,6 +127,7 @@ class LearnedBlocks final : public BlockTracker {
 
  private:
   const BeatNetwork& net_;
+  std::shared_ptr<const BeatNetwork> owner_;  ///< null when the caller keeps net_ alive (track_learned)
   LearnedConfig cfg_;
   LogSpectrogram spec_;
   FeatureMatrix m_;
@@ -144,8 +135,19 @@ class LearnedBlocks final : public BlockTracker {
 };
 }  // namespace
 
-std::unique_ptr<BlockTracker> learned_block_tracker(const BeatNetwork& net, const LearnedConfig& cfg) {
-  return std::make_unique<LearnedBlocks>(net, cfg);
+Beats track_learned(audio::MonoStream& stream, const BeatNetwork& net, const LearnedConfig& cfg) {
+  const SpectrogramConfig& sc = net.features();
+  if (stream.sample_rate() != sc.sample_rate)
+    throw Error("learned tracker", "stream at " + std::to_string(stream.sample_rate()) + " Hz, the network needs " +
+                                       std::to_string(sc.sample_rate));
+  LearnedBlocks tracker(net, nullptr, cfg);
+  BlockTracker* const one[] = {&tracker};
+  return std::move(track_blocks(stream, one)[0]);
+}
+
+std::unique_ptr<BlockTracker> learned_block_tracker(std::shared_ptr<const BeatNetwork> net, const LearnedConfig& cfg) {
+  const BeatNetwork& n = *net;
+  return std::make_unique<LearnedBlocks>(n, std::move(net), cfg);
 }
 
 Beats track_learned(std::span<const float> samples, const BeatNetwork& net, const LearnedConfig& cfg) {

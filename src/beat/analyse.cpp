@@ -30,10 +30,7 @@ Beats analyse_file(const std::string& path, const AnalyseConfig& cfg) {
   if (cfg.method == Method::committee) {
     CommitteeConfig ccfg;
     ccfg.sample_rate = cfg.sample_rate;
-    CommitteeResult r = track_committee(path, ccfg, cfg.on_progress);
-    Beats kept = std::move(r.members[r.chosen]);
-    kept.kept_tracker = r.names[r.chosen];
-    return kept;
+    return track_committee(path, ccfg, cfg.on_progress).kept;
   }
   if (cfg.method == Method::learned) {
     const auto net = BeatNetwork::load_default();

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "robodance/audio/decoder.hpp"
@@ -103,7 +104,11 @@ TEST(Committee, KeepsAMembersBeatsWhole) {
   EXPECT_EQ(b.kept_tracker, r.names[r.chosen]);
   EXPECT_EQ(b.times_s, r.members[r.chosen].times_s) << "the same file, the same beats, bit for bit";
   EXPECT_EQ(b.bpm, r.members[r.chosen].bpm);
-  EXPECT_EQ(b.downbeats_s, r.members[r.chosen].downbeats_s);
+  EXPECT_EQ(b.downbeats_s, r.kept.downbeats_s);
+  EXPECT_EQ(b.downbeats_s, r.members[0].downbeats_s) << "learned kept: its own bars";
+  ASSERT_GE(b.downbeats_s.size(), 10u);
+  EXPECT_EQ(test::count_near(b.downbeats_s, test::beat_grid(30.0, 30.0, 0.53), 0.07), b.downbeats_s.size())
+      << "every downbeat on a bar of the drum pattern (4 beats)";
 }
 
 TEST(Committee, KeepsTheMemberTheOthersAgreeWithMost) {
@@ -125,6 +130,14 @@ TEST(Committee, KeepsTheMemberTheOthersAgreeWithMost) {
     for (std::size_t j = 0; j < 3; ++j)
       if (i != j) mean[i] += beat_agreement(times[i], times[j]) / 2.0;
   for (std::size_t i = 0; i < 3; ++i) EXPECT_LE(mean[i], mean[r.chosen]) << r.names[i];
+  // Whichever member is kept, its bars are the offline network's at its beats.
+  EXPECT_EQ(r.kept.times_s, r.members[r.chosen].times_s);
+  EXPECT_EQ(r.kept.kept_tracker, r.names[r.chosen]);
+  if (r.members[r.chosen].times_s.size() >= 8) {
+    EXPECT_FALSE(r.kept.downbeats_s.empty());
+  }
+  for (double t : r.kept.downbeats_s)
+    EXPECT_NE(std::find(r.kept.times_s.begin(), r.kept.times_s.end(), t), r.kept.times_s.end()) << t;
 }
 
 TEST(Methods, CommitteeIsNamedAndItsCausalTrackerIsTheLearnedOne) {

@@ -239,6 +239,43 @@ TEST(Bars, MeterAndDownbeatsFromTheDownbeatActivation) {
   }
 }
 
+TEST(Bars, AnyTrackersBeatsGetTheNetworksBars) {
+  // Beats found by another tracker (times, not frames): the bars come from
+  // the downbeat activation at those times, through the frame offset.
+  for (int meter : {3, 4}) {
+    Activations a;
+    a.frame_rate_hz = 100.0;
+    a.frame_offset_s = -0.0132;
+    const std::size_t T = 3000;
+    const auto frames = grid(12.0, 50.0, T);
+    std::vector<double> downs;
+    for (std::size_t k = 2; k < frames.size(); k += std::size_t(meter)) downs.push_back(frames[k]);
+    a.downbeat = activation(downs, T, 0.02f, 0.7f);
+    a.beat.assign(T, 0.0f);
+    Beats b;
+    for (double f : frames) b.times_s.push_back(f / a.frame_rate_hz + a.frame_offset_s);
+    b.meter = 7;
+    add_bars(a, b);
+    EXPECT_EQ(b.meter, meter);
+    ASSERT_EQ(b.downbeats_s.size(), downs.size());
+    for (std::size_t i = 0; i < downs.size(); ++i)
+      EXPECT_DOUBLE_EQ(b.downbeats_s[i], downs[i] / a.frame_rate_hz + a.frame_offset_s);
+  }
+  // Too few beats to tell bars, or no activations: the beats keep their own.
+  Activations a;
+  a.downbeat.assign(1000, 0.5f);
+  Beats few;
+  few.times_s = {1.0, 1.5, 2.0};
+  few.meter = 3;
+  few.downbeats_s = {1.0};
+  add_bars(a, few);
+  EXPECT_EQ(few.meter, 3);
+  EXPECT_EQ(few.downbeats_s, std::vector<Seconds>{1.0});
+  Beats none = few;
+  add_bars(Activations{}, none);
+  EXPECT_EQ(none.downbeats_s, few.downbeats_s);
+}
+
 TEST(Learned, ActivationsBecomeBeatsBpmAndBars) {
   Activations a;
   a.frame_rate_hz = 100.0;

@@ -33,14 +33,17 @@ class BlockTracker {
 std::vector<Beats> track_blocks(audio::MonoStream& stream, std::span<BlockTracker* const> trackers);
 
 class BeatNetwork;
+struct Activations;
 struct LearnedConfig;
 struct LearnedTrackerConfig;
 struct MultifeatureConfig;
 struct PaperConfig;
 
 /// The learned method offline: the log spectrogram as the blocks come, the
-/// network and the DBN at finish().
-std::unique_ptr<BlockTracker> learned_block_tracker(std::shared_ptr<const BeatNetwork> net, const LearnedConfig& cfg);
+/// network and the DBN at finish(). `keep` (nullable) receives the network's
+/// activations at finish() (left empty for digital silence).
+std::unique_ptr<BlockTracker> learned_block_tracker(std::shared_ptr<const BeatNetwork> net, const LearnedConfig& cfg,
+                                                    Activations* keep = nullptr);
 /// The learned causal tracker run over the blocks: the beats as it announced them.
 std::unique_ptr<BlockTracker> learned_causal_block_tracker(std::shared_ptr<const BeatNetwork> net,
                                                            const LearnedTrackerConfig& cfg);

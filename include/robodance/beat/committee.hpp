@@ -47,12 +47,17 @@ struct CommitteeConfig {
   int sample_rate = 44100;  ///< multifeature's analysis rate [Hz]
 };
 
-/// The members' beats for `path` and the index of the one the committee
-/// keeps. The file is decoded once and streamed into all three (bounded memory).
+/// The members' beats for `path`, the index of the one the committee keeps
+/// and its beats with the network's bars. The file is decoded once and streamed into all three (bounded memory).
 struct CommitteeResult {
   std::vector<std::string> names;  ///< "learned", "learned causal", "multifeature"
-  std::vector<Beats> members;
+  std::vector<Beats> members;      ///< as each method gives them alone
   std::size_t chosen = 0;
+  /// The kept member's beats, with the bars the offline network's downbeat
+  /// activation gives them (add_bars) whichever member is kept: the causal
+  /// tracker has no bars of its own, and so every committee answer's bars
+  /// are the network's.
+  Beats kept;
 };
 CommitteeResult track_committee(const std::string& path, const CommitteeConfig& cfg = {},
                                 const std::function<void(double, double)>& on_progress = {});

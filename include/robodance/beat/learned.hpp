@@ -242,6 +242,10 @@ struct BarEstimate {
   std::vector<std::size_t> downbeat_index;
 };
 BarEstimate decode_bars(std::span<const float> downbeat_activation, std::span<const double> beat_frames);
+/// The bars of beats any tracker found, from a network's downbeat
+/// activation at their times (decode_bars): sets b.meter and b.downbeats_s.
+/// Leaves b as it is when the activations or the beats are too few for it.
+void add_bars(const Activations& act, Beats& b);
 
 /// Everything the learned tracker uses.
 struct LearnedConfig {

@@ -75,7 +75,8 @@ CommitteeResult track_committee(const std::string& path, const CommitteeConfig& 
   MultifeatureConfig mf;
   mf.sample_rate = cfg.sample_rate;
   std::vector<std::unique_ptr<BlockTracker>> members;
-  members.push_back(learned_block_tracker(net, LearnedConfig{}));
+  Activations offline;
+  members.push_back(learned_block_tracker(net, LearnedConfig{}, &offline));
   members.push_back(learned_causal_block_tracker(causal_net, LearnedTrackerConfig{}));
   members.push_back(multifeature_block_tracker(mf));
 
@@ -106,6 +107,9 @@ CommitteeResult track_committee(const std::string& path, const CommitteeConfig& 
   std::vector<std::vector<Seconds>> times;
   for (const Beats& b : r.members) times.push_back(b.times_s);
   r.chosen = most_agreed(times, cfg.agreement);
+  r.kept = r.members[r.chosen];
+  r.kept.kept_tracker = r.names[r.chosen];
+  if (r.chosen != 0) add_bars(offline, r.kept);
   return r;
 }
 

@@ -68,6 +68,17 @@ BarEstimate decode_bars(std::span<const float> down, std::span<const double> bea
   return out;
 }
 
+void add_bars(const Activations& act, Beats& b) {
+  if (act.downbeat.empty()) return;
+  std::vector<double> frames;
+  for (Seconds t : b.times_s) frames.push_back((t - act.frame_offset_s) * act.frame_rate_hz);
+  const BarEstimate bars = decode_bars(act.downbeat, frames);
+  if (bars.downbeat_index.empty()) return;  // too few beats to tell bars
+  b.meter = bars.meter;
+  b.downbeats_s.clear();
+  for (std::size_t i : bars.downbeat_index) b.downbeats_s.push_back(b.times_s[i]);
+}
+
 Beats beats_from_activations(const Activations& act, Seconds duration_s, const LearnedConfig& cfg) {
   Beats out;
   out.duration_s = duration_s;
@@ -100,21 +111,26 @@ Beats beats_from_activations(const Activations& act, Seconds duration_s, const L
 }
 
 namespace {
-Beats decode(const FeatureMatrix& m, Seconds duration_s, const BeatNetwork& net, const LearnedConfig& cfg) {
+Beats decode(const FeatureMatrix& m, Seconds duration_s, const BeatNetwork& net, const LearnedConfig& cfg,
+             Activations* keep = nullptr) {
   if (m.data.empty() || *std::max_element(m.data.begin(), m.data.end()) < cfg.silence_band) {
     Beats out;
     out.duration_s = duration_s;
     out.silent = true;
     return out;
   }
-  return beats_from_activations(net.run(m), duration_s, cfg);
+  Activations act = net.run(m);
+  Beats out = beats_from_activations(act, duration_s, cfg);
+  if (keep) *keep = std::move(act);
+  return out;
 }
 
 // The spectrogram as the blocks come; the network and the DBN at the end.
 class LearnedBlocks final : public BlockTracker {
  public:
-  LearnedBlocks(const BeatNetwork& net, std::shared_ptr<const BeatNetwork> owner, const LearnedConfig& cfg)
-      : net_(net), owner_(std::move(owner)), cfg_(cfg), spec_(net.features()) {}
+  LearnedBlocks(const BeatNetwork& net, std::shared_ptr<const BeatNetwork> owner, const LearnedConfig& cfg,
+                Activations* keep = nullptr)
+      : net_(net), owner_(std::move(owner)), cfg_(cfg), spec_(net.features()), keep_(keep) {}
   int sample_rate() const override { return net_.features().sample_rate; }
   void push(std::span<const float> samples) override {
     samples_ += samples.size();
@@ -122,7 +138,7 @@ class LearnedBlocks final : public BlockTracker {
   }
   Beats finish() override {
     m_.bands = spec_.bands();  // a stream too short for one hop still has bands
-    return decode(m_, double(samples_) / net_.features().sample_rate, net_, cfg_);
+    return decode(m_, double(samples_) / net_.features().sample_rate, net_, cfg_, keep_);
   }
 
  private:
@@ -132,6 +148,7 @@ class LearnedBlocks final : public BlockTracker {
   LogSpectrogram spec_;
   FeatureMatrix m_;
   std::size_t samples_ = 0;
+  Activations* keep_;
 };
 }  // namespace
 
@@ -145,9 +162,10 @@ Beats track_learned(audio::MonoStream& stream, const BeatNetwork& net, const Lea
   return std::move(track_blocks(stream, one)[0]);
 }
 
-std::unique_ptr<BlockTracker> learned_block_tracker(std::shared_ptr<const BeatNetwork> net, const LearnedConfig& cfg) {
+std::unique_ptr<BlockTracker> learned_block_tracker(std::shared_ptr<const BeatNetwork> net, const LearnedConfig& cfg,
+                                                    Activations* keep) {
   const BeatNetwork& n = *net;
-  return std::make_unique<LearnedBlocks>(n, std::move(net), cfg);
+  return std::make_unique<LearnedBlocks>(n, std::move(net), cfg, keep);
 }
 
 Beats track_learned(std::span<const float> samples, const BeatNetwork& net, const LearnedConfig& cfg) {

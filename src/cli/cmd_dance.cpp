@@ -125,6 +125,9 @@ std::string summary(const learn::LearningResult& r, const Track& t) {
                 "learned %zu moves at %.1f BPM (4 beats = %.2f s): mean reward %.2f, %d%% of moves +2, %d refused as unsafe\n",
                 r.rewards.size(), t.beats.bpm, r.move_duration_s, r.mean_reward(),
                 r.rewards.empty() ? 0 : int(100.0 * plus2 / r.rewards.size()), r.refused_moves);
+  // The committee says whose beats the robot dances to: a user comparing
+  // methods sees which one the vote went to.
+  if (!t.beats.kept_tracker.empty()) return "beats of " + t.beats.kept_tracker + ", kept by the committee\n" + buf;
   return buf;
 }
 

@@ -124,6 +124,16 @@ TEST_F(Cli, CommitteeJsonNamesTheTrackerItKept) {
   EXPECT_FALSE(nlohmann::json::parse(run_command(kCli + " beats " + q(wav_) + " --format json").out).contains("kept_tracker"));
 }
 
+TEST_F(Cli, LearningOnTheCommitteesBeatsSaysWhoseTheyAre) {
+  TempDir d;
+  auto r = run_command(kCli + " learn " + q(wav_) + " --method committee --moves 40 -o " + q(d.file("q.json")));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE((r.out + r.err).find(", kept by the committee\n"), std::string::npos) << r.out << r.err;
+  r = run_command(kCli + " learn " + q(wav_) + " --moves 40 -o " + q(d.file("q2.json")));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ((r.out + r.err).find("committee"), std::string::npos) << "other methods do not say it";
+}
+
 TEST_F(Cli, CsvHasAHeaderAndARowPerBeat) {
   auto r = run_command(kCli + " beats " + q(wav_) + " --format csv");
   ASSERT_EQ(r.status, 0) << r.err;

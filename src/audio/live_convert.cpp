@@ -3,7 +3,6 @@
 #include <samplerate.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 
 #include "robodance/audio/decoder.hpp"

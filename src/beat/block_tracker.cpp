@@ -18,4 +18,9 @@ std::vector<Beats> track_blocks(audio::MonoStream& stream, std::span<BlockTracke
   return out;
 }
 
+Beats track_blocks(audio::MonoStream& stream, BlockTracker& tracker) {
+  BlockTracker* const one[] = {&tracker};
+  return std::move(track_blocks(stream, one)[0]);
+}
+
 }  // namespace robodance::beat

@@ -9,7 +9,9 @@ Method parse_method(const std::string& name) {
   if (name == "learned") return Method::learned;
   if (name == "committee") return Method::committee;
   if (name == "default") return default_method;
-  throw Error("--method", "unknown beat method '" + name + "' (paper, multifeature, learned, committee, default)");
+  std::string known;
+  for (const std::string& n : method_names()) known += (known.empty() ? "" : ", ") + n;
+  throw Error("--method", "unknown beat method '" + name + "' (" + known + ")");
 }
 
 const std::vector<std::string>& method_names() {

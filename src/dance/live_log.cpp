@@ -3,7 +3,6 @@
 // read back.
 #include <algorithm>
 #include <cerrno>
-#include <charconv>
 #include <climits>
 #include <cstdint>
 #include <cmath>

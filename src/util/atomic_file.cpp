@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -119,16 +120,22 @@ std::string file_identity(const fs::path& p) {
 }  // namespace
 
 void check_distinct(const std::vector<fs::path>& inputs, const std::vector<fs::path>& outputs) {
-  std::vector<std::string> seen;
+  // Each path's identity once: a stat (and a path resolution for a new file) apiece.
+  std::vector<std::string> in_ids, out_ids;
+  for (const fs::path& p : outputs) out_ids.push_back(file_identity(p));
+  if (std::all_of(out_ids.begin(), out_ids.end(), [](const std::string& id) { return id.empty(); })) return;
+  for (const fs::path& p : inputs) in_ids.push_back(file_identity(p));
   for (std::size_t i = 0; i < outputs.size(); ++i) {
-    const std::string id = file_identity(outputs[i]);
+    const std::string& id = out_ids[i];
     if (id.empty()) continue;
-    for (const fs::path& in : inputs)
-      if (file_identity(in) == id)
+    for (std::size_t k = 0; k < inputs.size(); ++k)
+      if (in_ids[k] == id) {
+        const fs::path& in = inputs[k];
         throw Error(outputs[i].string(), in == outputs[i] ? std::string("is also an input: it would be overwritten")
                                                           : "the same file as the input " + in.string());
+      }
     for (std::size_t j = 0; j < i; ++j)
-      if (file_identity(outputs[j]) == id)
+      if (out_ids[j] == id)
         throw Error(outputs[i].string(), outputs[j] == outputs[i] ? std::string("named for two outputs")
                                                                   : "the same file as the output " + outputs[j].string());
   }

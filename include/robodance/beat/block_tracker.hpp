@@ -31,6 +31,8 @@ class BlockTracker {
 /// stream.sample_rate(); throws Error naming the file otherwise) and returns
 /// their beats in the same order.
 std::vector<Beats> track_blocks(audio::MonoStream& stream, std::span<BlockTracker* const> trackers);
+/// The same for one tracker: a method's track_*(MonoStream&).
+Beats track_blocks(audio::MonoStream& stream, BlockTracker& tracker);
 
 class BeatNetwork;
 struct Activations;

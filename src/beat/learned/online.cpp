@@ -208,8 +208,7 @@ Beats track_learned_causal(audio::MonoStream& stream, std::shared_ptr<const Beat
   if (stream.sample_rate() != tracker->sample_rate())
     throw Error("learned tracker", "stream at " + std::to_string(stream.sample_rate()) + " Hz, the network needs " +
                                        std::to_string(tracker->sample_rate()));
-  BlockTracker* const one[] = {tracker.get()};
-  return std::move(track_blocks(stream, one)[0]);
+  return track_blocks(stream, *tracker);
 }
 
 namespace {

@@ -158,8 +158,7 @@ Beats track_learned(audio::MonoStream& stream, const BeatNetwork& net, const Lea
     throw Error("learned tracker", "stream at " + std::to_string(stream.sample_rate()) + " Hz, the network needs " +
                                        std::to_string(sc.sample_rate));
   LearnedBlocks tracker(net, nullptr, cfg);
-  BlockTracker* const one[] = {&tracker};
-  return std::move(track_blocks(stream, one)[0]);
+  return track_blocks(stream, tracker);
 }
 
 std::unique_ptr<BlockTracker> learned_block_tracker(std::shared_ptr<const BeatNetwork> net, const LearnedConfig& cfg,

@@ -11,9 +11,7 @@ Beats track_multifeature(audio::MonoStream& stream, const MultifeatureConfig& cf
   if (stream.sample_rate() != cfg.sample_rate)
     throw Error(stream.info().path, "stream rate " + std::to_string(stream.sample_rate()) +
                                         " Hz differs from the tracker's " + std::to_string(cfg.sample_rate) + " Hz");
-  const auto tracker = multifeature_block_tracker(cfg, stream.info().duration_s());
-  BlockTracker* const one[] = {tracker.get()};
-  return std::move(track_blocks(stream, one)[0]);
+  return track_blocks(stream, *multifeature_block_tracker(cfg, stream.info().duration_s()));
 }
 
 namespace {

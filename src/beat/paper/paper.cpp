@@ -15,9 +15,8 @@ namespace {
 // collects what it predicts.
 class PaperRun final : public BlockTracker {
  public:
-  explicit PaperRun(const PaperConfig& cfg)
-      : rate_(cfg.tracker.sample_rate), tracker_(cfg.tracker), hop_(cfg.tracker.hop, 0.0f) {}
-  int sample_rate() const override { return rate_; }
+  explicit PaperRun(const PaperConfig& cfg) : tracker_(cfg.tracker), hop_(cfg.tracker.hop, 0.0f) {}
+  int sample_rate() const override { return tracker_.config().sample_rate; }
 
   void push(std::span<const float> samples) override {
     total_samples_ += static_cast<std::int64_t>(samples.size());
@@ -75,7 +74,6 @@ class PaperRun final : public BlockTracker {
     }
   }
 
-  int rate_;
   DaviesTracker tracker_;
   std::vector<float> hop_;
   std::size_t fill_ = 0;
@@ -96,8 +94,7 @@ Beats track_paper(audio::MonoStream& stream, const PaperConfig& cfg) {
                                         " Hz differs from the tracker's " + std::to_string(cfg.tracker.sample_rate) +
                                         " Hz");
   PaperRun run(cfg);
-  BlockTracker* const one[] = {&run};
-  return std::move(track_blocks(stream, one)[0]);
+  return track_blocks(stream, run);
 }
 
 std::unique_ptr<BlockTracker> paper_block_tracker(const PaperConfig& cfg) {

@@ -15,6 +15,12 @@ target_compile_options(robodance_warnings INTERFACE -Wall -Wextra -Wpedantic -Ws
 # keep every std::sqrt scalar (a branch to set errno), which stops the
 # simulator's servo loop from vectorising (src/robot/kinematic_backend.cpp).
 add_compile_options(-fno-math-errno)
+# Nor does any code of ours trap on floating-point exceptions. Without this
+# flag GCC may not compute a value a branch would skip (a square root, a
+# product), so a loop with a ?: stays scalar, as the multifeature onset
+# detector's per-bin loop did. Results are unchanged: it permits no
+# reassociation and no change of rounding.
+add_compile_options(-fno-trapping-math)
 
 if(ROBODANCE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -3,15 +3,26 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <complex>
+#include <span>
 #include <vector>
 
 #include "robodance/error.hpp"
 
 namespace robodance::beat::detail {
 
+// |X| * scale per bin into mag, through the scratch re, im (X.size() each).
+// Split first: GCC does not vectorise a loop over interleaved complex values.
+inline void magnitudes(std::span<const std::complex<float>> X, float scale, float* __restrict re,
+                       float* __restrict im, float* __restrict mag) {
+  const std::size_t n = X.size();
+  for (std::size_t k = 0; k < n; ++k) re[k] = X[k].real() * scale, im[k] = X[k].imag() * scale;
+  for (std::size_t k = 0; k < n; ++k) mag[k] = std::sqrt(re[k] * re[k] + im[k] * im[k]);
+}
+
 struct LogFilterbank {
   int first_bin = 0, last_bin = 0;  // bins [first, last) feed the bands
-  std::vector<int> band_of_bin;     // band of bins first..last-1
+  std::vector<int> band_start;      // first bin of each band, then last_bin
   std::vector<float> band_width;    // bins per band
   std::vector<double> band_low_hz;  // frequency of each band's first bin
   int bands = 0;
@@ -32,17 +43,23 @@ struct LogFilterbank {
         ++bands;
         band_low_hz.push_back(f);
         band_width.push_back(0.0f);
+        band_start.push_back(k);
         prev_raw = raw;
       }
-      band_of_bin.push_back(bands - 1);
       band_width.back() += 1.0f;
     }
+    band_start.push_back(last_bin);
   }
 
   /// out[b] = log(1 + gain * mean magnitude of band b); `sum` is scratch of bands floats.
   void apply(const float* magnitude, float gain, float* sum, float* out) const {
-    std::fill(sum, sum + bands, 0.0f);
-    for (int k = first_bin; k < last_bin; ++k) sum[band_of_bin[k - first_bin]] += magnitude[k];
+    // Band by band, each sum in a register: adding into sum[] bin by bin
+    // waited on the store of the previous bin's add.
+    for (int b = 0; b < bands; ++b) {
+      float s = 0.0f;
+      for (int k = band_start[std::size_t(b)]; k < band_start[std::size_t(b) + 1]; ++k) s += magnitude[k];
+      sum[b] = s;
+    }
     for (int b = 0; b < bands; ++b) out[b] = std::log1p(gain * sum[b] / band_width[b]);
   }
 };

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <stdexcept>
+
 #include "robodance/audio/decoder.hpp"
 #include "robodance/beat/learned.hpp"
 #include "robodance/beat/multifeature.hpp"
@@ -40,6 +42,70 @@ TEST(BlockTracker, OneDecodeGivesEachTrackerItsOwnBeats) {
     EXPECT_EQ(got[i].downbeats_s, alone[i].downbeats_s) << i;
     EXPECT_GE(test::beat_f_measure(test::beat_grid(96.0, 20.0), got[i].times_s), 0.9) << i;
   }
+}
+
+TEST(BlockTracker, TrackersOfOneStftShareItAndGetTheirOwnBeatsBitForBit) {
+  test::TempDir dir;
+  const std::string wav = dir.file("drums.wav");
+  // 20 s and 123 samples: the last samples do not fill a hop.
+  std::vector<float> x = test::drum_pattern(104.0, 20.0);
+  x.resize(x.size() + 123, 0.0f);
+  audio::write_wav(wav, x, 44100, 1);
+  const auto net = BeatNetwork::load_default();
+  const auto causal = BeatNetwork::load_default_causal();
+  auto make = [&] {
+    std::vector<std::unique_ptr<BlockTracker>> t;
+    t.push_back(learned_block_tracker(net, LearnedConfig{}));
+    t.push_back(learned_causal_block_tracker(causal, LearnedTrackerConfig{}));
+    t.push_back(multifeature_block_tracker(MultifeatureConfig{}));
+    return t;
+  };
+  const auto shared = make(), apart = make();
+  for (const auto& t : shared) {
+    ASSERT_TRUE(t->spectrum().has_value());
+    EXPECT_EQ(t->spectrum()->frame, 2048);
+    EXPECT_EQ(t->spectrum()->hop, 441);
+  }
+  audio::MonoStream together(wav);
+  BlockTracker* const all[] = {shared[0].get(), shared[1].get(), shared[2].get()};
+  const std::vector<Beats> got = track_blocks(together, all);
+  for (std::size_t i = 0; i < 3; ++i) {
+    audio::MonoStream alone(wav);
+    const Beats own = track_blocks(alone, *apart[i]);  // one tracker: its own STFT, fed samples
+    EXPECT_EQ(got[i].times_s, own.times_s) << i;
+    EXPECT_EQ(got[i].bpm, own.bpm) << i;
+    EXPECT_EQ(got[i].downbeats_s, own.downbeats_s) << i;
+    EXPECT_EQ(got[i].duration_s, own.duration_s) << i;
+    EXPECT_DOUBLE_EQ(got[i].duration_s, double(x.size()) / 44100.0) << i;
+    EXPECT_GE(test::beat_f_measure(test::beat_grid(104.0, 20.0), got[i].times_s), 0.9) << i;
+  }
+}
+
+// Records what track_blocks tells it.
+class Recorder final : public BlockTracker {
+ public:
+  int sample_rate() const override { return 44100; }
+  void push(std::span<const float> samples) override { pushed += samples.size(); }
+  Beats finish() override { return {}; }
+  void expect(Seconds d) override { expected = d; }
+  std::size_t pushed = 0;
+  Seconds expected = -1.0;
+};
+
+TEST(BlockTracker, HearsTheFilesLengthBeforeTheSamples) {
+  test::TempDir dir;
+  const std::string wav = dir.file("a.wav");
+  audio::write_wav(wav, test::click_track(120.0, 3.0), 44100, 1);
+  Recorder r, s;
+  audio::MonoStream stream(wav);
+  BlockTracker* const both[] = {&r, &s};  // no spectrum(): fed samples
+  track_blocks(stream, both);
+  EXPECT_DOUBLE_EQ(r.expected, 3.0);
+  EXPECT_EQ(r.pushed, 3u * 44100u);
+  EXPECT_EQ(s.pushed, 3u * 44100u);
+  EXPECT_FALSE(r.spectrum().has_value());
+  const std::vector<std::complex<float>> frame(1025);
+  EXPECT_THROW(r.push_spectrum(frame), std::logic_error);
 }
 
 TEST(BlockTracker, ATrackerAtAnotherRateIsRefusedNamingTheFile) {

@@ -207,6 +207,96 @@ TEST(BeatDbnFilter, PredictsTheNextBeatOfASteadyActivation) {
   }
 }
 
+// The forward algorithm written plainly, the state space rebuilt from the
+// config's documented meaning: tempo i has period T_i (every whole frame in
+// the range), position p since the beat, the beat region p < after or
+// p >= T_i - before, a tempo change exp(-lambda |T_j / T_i - 1|) at the beat
+// (normalised, under 1e-12 impossible), every state moved one position per
+// frame and the whole normalised to 1.
+struct PlainForward {
+  std::vector<int> period, before, after;
+  std::vector<std::vector<double>> alpha;  // [tempo][position]
+  std::vector<double> trans;               // [from * n + to]
+  double lambda_obs;
+  std::size_t best_tempo = 0;
+  int best_pos = 0;
+  double confidence = 0.0;
+  explicit PlainForward(const BeatDbnConfig& c) : lambda_obs(c.observation_lambda) {
+    for (int T = int(std::lround(60.0 * c.frame_rate_hz / c.max_bpm)); T <= int(std::lround(60.0 * c.frame_rate_hz / c.min_bpm)); ++T) {
+      period.push_back(T);
+      const int region = std::max(1, int(std::ceil(double(T) / c.observation_lambda)));
+      before.push_back(region / 2);
+      after.push_back(region - region / 2);
+    }
+    const std::size_t n = period.size();
+    std::size_t states = 0;
+    for (int T : period) states += std::size_t(T);
+    for (int T : period) alpha.emplace_back(std::size_t(T), 1.0 / double(states));
+    trans.assign(n * n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      double sum = 0.0;
+      for (std::size_t j = 0; j < n; ++j) sum += std::exp(-c.transition_lambda * std::abs(double(period[j]) / period[i] - 1.0));
+      for (std::size_t j = 0; j < n; ++j) {
+        const double p = std::exp(-c.transition_lambda * std::abs(double(period[j]) / period[i] - 1.0)) / sum;
+        trans[i * n + j] = p > 1e-12 ? p : 0.0;
+      }
+    }
+  }
+  void push(float activation, bool first) {
+    const std::size_t n = period.size();
+    const double a = std::clamp(double(activation), 1e-6, 1.0 - 1e-6), off = (1.0 - a) / (lambda_obs - 1.0);
+    if (!first) {
+      std::vector<double> fresh(n, 0.0);
+      for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t j = 0; j < n; ++j) fresh[j] += alpha[i].back() * trans[i * n + j];
+      for (std::size_t i = 0; i < n; ++i) {
+        std::rotate(alpha[i].rbegin(), alpha[i].rbegin() + 1, alpha[i].rend());
+        alpha[i][0] = fresh[i];
+      }
+    }
+    double total = 0.0, best = -1.0;
+    for (std::size_t i = 0; i < n; ++i)
+      for (int p = 0; p < period[i]; ++p) {
+        double& v = alpha[i][std::size_t(p)];
+        v *= (p < after[i] || p >= period[i] - before[i]) ? a : off;
+        total += v;
+        if (v > best) best = v, best_tempo = i, best_pos = p;
+      }
+    double near = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      double mass = 0.0;
+      for (double& v : alpha[i]) mass += (v /= total);
+      if (std::abs(double(period[i]) / period[best_tempo] - 1.0) <= 0.04) near += mass;
+    }
+    confidence = near;
+  }
+};
+
+TEST(BeatDbnFilter, EqualsThePlainForwardAlgorithm) {
+  // A noisy, wandering activation: 110 BPM with jitter, dropped beats and
+  // off-beat peaks, then 140 BPM.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<double> beats;
+  for (double f = 30.0; f < 4000.0; f += (f < 2000.0 ? 6000.0 / 110.0 : 6000.0 / 140.0) + (u(rng) - 0.5) * 3.0)
+    if (u(rng) > 0.15) beats.push_back(f);
+  std::vector<float> a = activation(beats, 4000);
+  for (std::size_t t = 0; t < a.size(); ++t) a[t] = std::min(1.0f, a[t] + float(0.2 * u(rng) * u(rng) * u(rng)));
+  for (const BeatDbnConfig& cfg : {BeatDbnConfig{}, LearnedTrackerConfig{}.dbn}) {
+    BeatDbnFilter f(cfg);
+    PlainForward plain(cfg);
+    for (std::size_t t = 0; t < a.size(); ++t) {
+      f.push(a[t]);
+      plain.push(a[t], t == 0);
+      ASSERT_EQ(f.beat_period(), plain.period[plain.best_tempo]) << t;
+      ASSERT_EQ(f.frames_to_next_beat(), plain.period[plain.best_tempo] - plain.best_pos) << t;
+      ASSERT_NEAR(f.confidence(), plain.confidence, 1e-9) << t;
+    }
+    EXPECT_EQ(f.frames(), 4000);
+    EXPECT_NEAR(f.bpm(), 140.0, 5.0);
+  }
+}
+
 TEST(BeatDbnFilter, FollowsATempoStepWithinAFewSeconds) {
   std::vector<double> ref;
   double fr = 20.0;

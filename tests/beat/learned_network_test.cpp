@@ -298,6 +298,24 @@ TEST(LogSpectrogram, BlocksOfAnySizeGiveTheWholeSignalsFrames) {
   EXPECT_THROW(spec.push_samples(std::span(x).first(10), other), Error);
 }
 
+TEST(LogSpectrogram, AFrameOfItsStftGivesWhatTheHopGives) {
+  const auto x = test::drum_pattern(100.0, 2.0);
+  LogSpectrogram by_hop, by_frame;
+  Stft stft(by_frame.stft());
+  EXPECT_EQ(by_frame.stft().frame, 2048);
+  EXPECT_EQ(by_frame.stft().hop, 441);
+  for (std::size_t at = 0; at + 441 <= x.size(); at += 441) {
+    const auto hop = std::span(x).subspan(at, 441);
+    const auto a = by_hop.push(hop);
+    const std::vector<float> want(a.begin(), a.end());
+    const auto b = by_frame.push_spectrum(stft.push(hop));
+    ASSERT_EQ(std::vector<float>(b.begin(), b.end()), want) << at;  // bit for bit
+  }
+  const std::vector<std::complex<float>> short_frame(100);
+  EXPECT_EQ(test::error_of([&] { by_frame.push_spectrum(short_frame); }),
+            "spectrogram: push_spectrum needs exactly 1025 bins, got 100");
+}
+
 TEST(BeatNetwork, InferenceEqualsAPlainLoopForwardPass) {
   for (bool causal : {false, true}) {
     const TinyNet tiny(causal, causal ? 3u : 4u);

@@ -127,6 +127,30 @@ TEST(LearnedTracker, AnnouncesTheBeatsOfADrumPatternBeforeTheySound) {
   }
 }
 
+TEST(LearnedTracker, AFrameOfItsStftGivesWhatTheHopGives) {
+  const auto net = BeatNetwork::load_default_causal();
+  LearnedTracker by_hop(net), by_frame(net);
+  Stft stft(by_frame.stft());
+  const auto x = test::drum_pattern(118.0, 12.0);
+  const std::size_t hop = std::size_t(by_hop.hop());
+  std::size_t beats = 0;
+  for (std::size_t i = 0; i + hop <= x.size(); i += hop) {
+    const auto h = std::span<const float>(x).subspan(i, hop);
+    const auto a = by_hop.push_audio(h);
+    const std::vector<TrackedBeat> want(a.begin(), a.end());
+    const auto b = by_frame.push_spectrum(stft.push(h));
+    ASSERT_EQ(b.size(), want.size()) << i;
+    for (std::size_t k = 0; k < b.size(); ++k) {
+      EXPECT_EQ(b[k].time_s, want[k].time_s);
+      EXPECT_EQ(b[k].bpm, want[k].bpm);
+    }
+    EXPECT_EQ(by_frame.last_beat_activation(), by_hop.last_beat_activation());
+    beats += b.size();
+  }
+  EXPECT_GT(beats, 15u);
+  EXPECT_EQ(by_frame.frames(), by_hop.frames());
+}
+
 TEST(LearnedTracker, AnnouncesNoBeatsOnSilence) {
   // The network's biases give digital silence an activation of its own and
   // the filter is sure of some tempo on it: without the quiet rule this

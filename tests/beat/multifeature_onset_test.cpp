@@ -67,6 +67,28 @@ TEST(MultifeatureOnset, OneFramePerHopWhateverTheChunking) {
   EXPECT_THROW(whole.push(std::vector<float>(cfg.hop - 1, 0.0f)), Error);
 }
 
+TEST(MultifeatureOnset, AFrameOfItsStftGivesWhatTheHopGives) {
+  const MultifeatureConfig cfg;
+  const std::vector<float> x = test::drum_pattern(110.0, 3.0);
+  MultifeatureOnset by_hop(cfg), by_frame(cfg);
+  Stft stft(cfg.stft());
+  for (std::size_t at = 0; at + std::size_t(cfg.hop) <= x.size(); at += std::size_t(cfg.hop)) {
+    const auto hop = std::span<const float>(x).subspan(at, std::size_t(cfg.hop));
+    by_hop.push(hop);
+    by_frame.push_spectrum(stft.push(hop));
+  }
+  const OnsetFeatures& a = by_hop.features();
+  const OnsetFeatures& b = by_frame.features();
+  ASSERT_EQ(a.frames(), x.size() / std::size_t(cfg.hop));
+  EXPECT_EQ(a.low, b.low);  // bit for bit
+  EXPECT_EQ(a.mid, b.mid);
+  EXPECT_EQ(a.high, b.high);
+  EXPECT_EQ(a.complex_domain, b.complex_domain);
+  const std::vector<std::complex<float>> short_frame(10);
+  EXPECT_EQ(test::error_of([&] { by_frame.push_spectrum(short_frame); }),
+            "multifeature onset: push_spectrum needs exactly 1025 bins, got 10");
+}
+
 TEST(MultifeatureOnset, SilenceGivesNoFlux) {
   MultifeatureOnset onset;
   onset.push_samples(std::vector<float>(44100, 0.0f));

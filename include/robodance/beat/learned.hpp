@@ -18,6 +18,7 @@
 ///   beat::Beats b = beat::track_learned(stream, *net);
 /// \endcode
 #pragma once
+#include <complex>
 #include <cstddef>
 #include <memory>
 #include <span>
@@ -26,6 +27,7 @@
 
 #include "robodance/beat/beats.hpp"
 #include "robodance/beat/davies.hpp"
+#include "robodance/beat/stft.hpp"
 #include "robodance/units.hpp"
 
 namespace robodance::audio {
@@ -66,6 +68,10 @@ class LogSpectrogram {
   const SpectrogramConfig& config() const;
   /// Feeds exactly cfg.hop samples; returns bands() values, valid until the next push.
   std::span<const float> push(std::span<const float> hop);
+  /// The same from the hop's STFT frame, computed elsewhere with stft()'s
+  /// settings (several trackers then share one STFT).
+  std::span<const float> push_spectrum(std::span<const std::complex<float>> frame);
+  StftConfig stft() const;  ///< the STFT push_spectrum() takes
   /// Feeds any number of samples (a decoder's blocks): appends a frame to
   /// `out` per complete hop and keeps the remainder for the next call.
   void push_samples(std::span<const float> samples, FeatureMatrix& out);
@@ -337,6 +343,9 @@ class LearnedTracker {
   /// Feeds exactly hop() samples; returns the beats announced by this push
   /// (usually none), valid until the next push. Allocates nothing.
   std::span<const TrackedBeat> push_audio(std::span<const float> hop);
+  /// The same from the hop's STFT frame (LogSpectrogram::push_spectrum).
+  std::span<const TrackedBeat> push_spectrum(std::span<const std::complex<float>> frame);
+  StftConfig stft() const;  ///< the STFT push_spectrum() takes
   /// End of stream: announces nothing further (a prediction past the end is
   /// not a beat). Returns an empty span; for symmetry with DaviesTracker.
   std::span<const TrackedBeat> finish();

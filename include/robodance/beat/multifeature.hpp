@@ -172,6 +172,9 @@ class MultifeatureOnset {
   /// Feeds exactly cfg.hop samples and appends one frame to features().
   /// Allocates only when the feature vectors grow (amortised, reserve() first).
   void push(std::span<const float> hop);
+  /// The same from the hop's STFT frame, computed elsewhere with
+  /// cfg.stft() (several trackers then share one STFT).
+  void push_spectrum(std::span<const std::complex<float>> frame);
   /// Feeds any number of samples, buffering the remainder of a hop.
   void push_samples(std::span<const float> samples);
   void reserve(std::size_t frames);

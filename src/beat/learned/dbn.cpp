@@ -6,6 +6,7 @@
 // backtracking needs.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <sstream>
 
@@ -16,6 +17,34 @@
 namespace robodance::beat {
 namespace {
 constexpr util::Checks require{"beat dbn"};
+
+// Viterbi's step into tempi lo..hi-1 from tempo i (score li, log transition
+// row): a better score takes the predecessor, equal ones keep the earlier.
+// Two tempi at a time in vector types: GCC left the plain loop scalar (it
+// will not turn a store that may be skipped into one that is not).
+void relax_from(std::int64_t i, double li, const double* __restrict row, double* __restrict best,
+                std::int64_t* __restrict arg, std::size_t lo, std::size_t hi) {
+  using detail::Doubles2;
+  using detail::Ints2;
+  const Doubles2 l2 = {li, li};
+  const Ints2 i2 = {i, i};
+  std::size_t j = lo;
+  for (; j + 2 <= hi; j += 2) {
+    Doubles2 r, b;
+    Ints2 a;
+    std::memcpy(&r, row + j, sizeof r);
+    std::memcpy(&b, best + j, sizeof b);
+    std::memcpy(&a, arg + j, sizeof a);
+    const Doubles2 v = l2 + r;
+    const Ints2 better = v > b;
+    b = better ? v : b;
+    a = better ? i2 : a;
+    std::memcpy(best + j, &b, sizeof b);
+    std::memcpy(arg + j, &a, sizeof a);
+  }
+  for (; j < hi; ++j)
+    if (const double v = li + row[j]; v > best[j]) best[j] = v, arg[j] = i;
+}
 }  // namespace
 
 void BeatDbnConfig::validate() const {
@@ -115,14 +144,15 @@ std::vector<double> decode_beats_dbn(std::span<const float> all, const BeatDbnCo
   std::vector<double> score(S, -std::log(double(S))), last(n), fresh(n);
   std::vector<int> head(n, 0);
   std::vector<std::uint8_t> back(T * n, 0);
-  // Predecessors j can come from: the tempi whose transition is possible
-  // (a contiguous run, the periods being sorted).
-  std::vector<std::size_t> from_lo(n), from_hi(n);
-  for (std::size_t j = 0; j < n; ++j) {
-    from_lo[j] = n, from_hi[j] = 0;
-    for (std::size_t i = 0; i < n; ++i)
-      if (std::isfinite(m.log_trans[i * n + j])) from_lo[j] = std::min(from_lo[j], i), from_hi[j] = i + 1;
+  // The tempi i can change to: those whose transition is possible (a
+  // contiguous run, the periods being sorted).
+  std::vector<std::size_t> to_lo(n), to_hi(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    to_lo[i] = n, to_hi[i] = 0;
+    for (std::size_t j = 0; j < n; ++j)
+      if (std::isfinite(m.log_trans[i * n + j])) to_lo[i] = std::min(to_lo[i], j), to_hi[i] = j + 1;
   }
+  std::vector<std::int64_t> arg(n);  // as wide as a double, so the select below vectorises
   const double lambda = cfg.observation_lambda;
   const bool heard = heard_tempo && !heard_tempo->empty() && cfg.tempo_head_weight > 0.0;
   auto observe = [&](std::size_t t) {
@@ -136,7 +166,10 @@ std::vector<double> decode_beats_dbn(std::span<const float> all, const BeatDbnCo
       const double gain = at - off;
       for (int k = 0; k < len; ++k) s[k] += base;
       // The beat region: positions 0..after-1 and len-before..len-1.
-      for (int p = -m.before[i]; p < m.after[i]; ++p) s[((head[i] + p) % len + len) % len] += gain;
+      for (int p = -m.before[i]; p < m.after[i]; ++p) {
+        const int slot = head[i] + p;  // in -before..len+after-1: one wrap at most
+        s[slot < 0 ? slot + len : (slot >= len ? slot - len : slot)] += gain;
+      }
     }
     // Keep the numbers small over hours of audio (only the differences matter).
     if (t % 64 == 0) {
@@ -151,17 +184,14 @@ std::vector<double> decode_beats_dbn(std::span<const float> all, const BeatDbnCo
       head[i] = (head[i] + len - 1) % len;  // the old last position's slot becomes position 0
       last[i] = score[m.offset[i] + std::size_t(head[i])];
     }
-    for (std::size_t j = 0; j < n; ++j) {
-      double best = -std::numeric_limits<double>::infinity();
-      std::size_t arg = j;
-      const double* lt = m.log_trans.data() + j;
-      for (std::size_t i = from_lo[j]; i < from_hi[j]; ++i) {
-        const double v = last[i] + lt[i * n];
-        if (v > best) best = v, arg = i;
-      }
-      fresh[j] = best;
-      back[t * n + j] = std::uint8_t(arg);
-    }
+    // The best predecessor of each tempo j, the first on ties: row by row
+    // (i ascending, strictly greater wins) so that the inner loop runs over
+    // independent j and vectorises; a column's running maximum did not.
+    std::fill(fresh.begin(), fresh.end(), -std::numeric_limits<double>::infinity());
+    for (std::size_t j = 0; j < n; ++j) arg[j] = std::int64_t(j);
+    for (std::size_t i = 0; i < n; ++i)
+      relax_from(std::int64_t(i), last[i], m.log_trans.data() + i * n, fresh.data(), arg.data(), to_lo[i], to_hi[i]);
+    for (std::size_t j = 0; j < n; ++j) back[t * n + j] = std::uint8_t(arg[j]);
     for (std::size_t j = 0; j < n; ++j) score[m.offset[j] + std::size_t(head[j])] = fresh[j];
     observe(t);
   }

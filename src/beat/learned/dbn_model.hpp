@@ -2,11 +2,17 @@
 // forward filter (not installed).
 #pragma once
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "robodance/beat/learned.hpp"
 
 namespace robodance::beat::detail {
+
+// Two lanes (GCC's and Clang's vector extension; SSE2 on x86) for the loops
+// over states GCC would keep scalar: a running maximum, a select.
+typedef double Doubles2 __attribute__((vector_size(16)));
+typedef std::int64_t Ints2 __attribute__((vector_size(16)));
 
 struct DbnModel {
   std::vector<int> interval;       // beat period of each tempo state [frames], ascending

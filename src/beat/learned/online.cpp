@@ -3,6 +3,7 @@
 // announces each beat shortly before it is due.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 
 #include "dbn_model.hpp"
@@ -15,22 +16,99 @@ namespace robodance::beat {
 
 // --- the filter -------------------------------------------------------------
 
+namespace {
+using Pair = detail::Doubles2;
+
+// Multiplies s[0..len) by w, keeping a running maximum and mass in four
+// pairs of lanes: one pair's maxpd and addpd wait on the last, so fewer
+// lanes leave the loop waiting on latency. The mass is only read as a ratio
+// (the confidence), so its summation order does not matter; the maximum is
+// exact in any order.
+struct Lanes {
+  Pair m[4] = {}, t[4] = {};
+  double max() const {
+    const Pair a = m[0] < m[1] ? m[1] : m[0], b = m[2] < m[3] ? m[3] : m[2], c = a < b ? b : a;
+    return std::max(c[0], c[1]);
+  }
+  double sum() const {
+    const Pair c = (t[0] + t[1]) + (t[2] + t[3]);
+    return c[0] + c[1];
+  }
+};
+
+void weigh_run(double* __restrict s, int len, double w, Lanes& lanes) {
+  const Pair wv = {w, w};
+  Lanes l = lanes;
+  int k = 0;
+  for (; k + 8 <= len; k += 8)
+    for (int q = 0; q < 4; ++q) {
+      Pair v;
+      std::memcpy(&v, s + k + 2 * q, sizeof v);
+      v *= wv;
+      std::memcpy(s + k + 2 * q, &v, sizeof v);
+      l.m[q] = l.m[q] < v ? v : l.m[q];
+      l.t[q] += v;
+    }
+  for (; k < len; ++k) {
+    const double v = s[k] * w;
+    s[k] = v;
+    const Pair one = {v, 0.0};
+    l.m[0] = l.m[0] < one ? one : l.m[0];
+    l.t[0] += one;
+  }
+  lanes = l;
+}
+}  // namespace
+
 struct BeatDbnFilter::Impl {
   BeatDbnConfig cfg;
   detail::DbnModel m;
-  std::vector<double> alpha, last, trans, prior;
+  // Each tempo's probabilities are a ring, as in the Viterbi decoder:
+  // position p sits at slot (head + p) mod T_i, so a frame's step along the
+  // beat is one index change per tempo instead of moving every state.
+  std::vector<double> alpha, last, fresh, prior, mass, peak;
+  // The possible tempo changes only, row by row: row i holds the
+  // probabilities of moving to tempi to_lo[i]..to_hi[i]-1, from row_at[i]
+  // (all of it then stays in the first-level cache with alpha).
+  std::vector<double> band;
+  std::vector<std::size_t> row_at;
+  std::vector<int> head;
+  std::vector<std::size_t> to_lo, to_hi;  ///< the tempi a tempo can change to (a contiguous run)
+  // alpha is kept at an unknown power of two times the posterior: scaling
+  // by a power of two is exact, so the path of the numbers does not depend
+  // on how the total was summed; only the confidence (a ratio) does.
+  double scale_next = 1.0;
   std::int64_t frames = 0;
   std::size_t best_tempo = 0;
   int best_pos = 0;
   double confidence = 0.0;
 
+  std::vector<int> region_slot;      ///< scratch: one tempo's beat-region slots
+  std::vector<double> region_value;  ///< and their states
+
   explicit Impl(const BeatDbnConfig& c) : cfg(c), m(c) {
     const std::size_t n = m.interval.size();
+    const std::size_t widest = std::size_t(*std::max_element(m.region.begin(), m.region.end()));
+    region_slot.resize(widest);
+    region_value.resize(widest);
     alpha.assign(m.offset.back(), 1.0 / double(m.offset.back()));
     last.resize(n);
-    trans.resize(n * n);
+    fresh.resize(n);
+    mass.resize(n);
+    peak.resize(n);
+    head.assign(n, 0);
+    std::vector<double> trans(n * n);
     for (std::size_t k = 0; k < n * n; ++k) trans[k] = std::exp(m.log_trans[k]);
     for (double p : m.prior) prior.push_back(std::exp(p));
+    to_lo.assign(n, n);
+    to_hi.assign(n, 0);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t j = 0; j < n; ++j)
+        if (trans[i * n + j] > 0.0) to_lo[i] = std::min(to_lo[i], j), to_hi[i] = j + 1;
+    for (std::size_t i = 0; i < n; ++i) {
+      row_at.push_back(band.size() - to_lo[i]);
+      band.insert(band.end(), trans.begin() + long(i * n + to_lo[i]), trans.begin() + long(i * n + to_hi[i]));
+    }
   }
 
   void push(float activation) {
@@ -38,40 +116,77 @@ struct BeatDbnFilter::Impl {
     const double a = std::clamp(double(activation), 1e-6, 1.0 - 1e-6);
     const double at = a, off = (1.0 - a) / (cfg.observation_lambda - 1.0);
     if (frames > 0) {
-      for (std::size_t i = 0; i < n; ++i) last[i] = alpha[m.offset[i + 1] - 1];
       for (std::size_t i = 0; i < n; ++i) {
-        double* s = alpha.data() + m.offset[i];
-        std::copy_backward(s, s + m.interval[i] - 1, s + m.interval[i]);
+        const int len = m.interval[i];
+        head[i] = (head[i] + len - 1) % len;  // the old last position's slot becomes position 0
+        last[i] = alpha[m.offset[i] + std::size_t(head[i])];
       }
-      for (std::size_t j = 0; j < n; ++j) {
-        double sum = 0.0;
-        for (std::size_t i = 0; i < n; ++i) sum += last[i] * trans[i * n + j];
-        alpha[m.offset[j]] = sum;
+      // Row by row: each fresh[j] still sums over i in ascending order, but
+      // the inner loop runs over j, independent sums that vectorise.
+      std::fill(fresh.begin(), fresh.end(), 0.0);
+      for (std::size_t i = 0; i < n; ++i) {
+        const double li = last[i];
+        const double* __restrict row = band.data() + row_at[i];  // indexed by j
+        double* __restrict f = fresh.data();
+        for (std::size_t j = to_lo[i]; j < to_hi[i]; ++j) f[j] += li * row[j];
       }
+      for (std::size_t j = 0; j < n; ++j) alpha[m.offset[j] + std::size_t(head[j])] = fresh[j];
     }
     double total = 0.0, best = -1.0;
-    std::vector<double>& mass = last;  // reused: per-tempo posterior mass
     for (std::size_t i = 0; i < n; ++i) {
+      const int len = m.interval[i], after = m.after[i], before = m.before[i];
+      const double w_off = off * prior[i] * scale_next, w_at = at * prior[i] * scale_next;
+      // One pass over the ring in memory order at the off-beat weight, with
+      // the beat region's states (a few, around slot head) taken out first
+      // and weighed after: each state is still multiplied once by its own
+      // weight, and the pass is one loop, not up to four short ones.
       double* s = alpha.data() + m.offset[i];
-      double tempo_mass = 0.0;
-      for (int p = 0; p < m.interval[i]; ++p) {
-        s[p] *= (m.at_beat(i, p) ? at : off) * prior[i];
-        tempo_mass += s[p];
-        if (s[p] > best) best = s[p], best_tempo = i, best_pos = p;
+      int* slot = region_slot.data();
+      double* keep = region_value.data();
+      const int region = before + after;
+      for (int r = 0; r < region; ++r) {
+        const int sl = head[i] + r - before;
+        slot[r] = sl < 0 ? sl + len : (sl >= len ? sl - len : sl);
+        keep[r] = s[slot[r]];
+        s[slot[r]] = 0.0;  // adds nothing to the pass's maximum or mass (all states are >= 0)
       }
-      mass[i] = tempo_mass;
-      total += tempo_mass;
+      Lanes lanes;
+      weigh_run(s, len, w_off, lanes);
+      for (int r = 0; r < region; ++r) {
+        const double v = keep[r] * w_at;
+        s[slot[r]] = v;
+        const Pair one = {v, 0.0};
+        lanes.m[0] = lanes.m[0] < one ? one : lanes.m[0];
+        lanes.t[0] += one;
+      }
+      peak[i] = lanes.max();
+      mass[i] = lanes.sum();
+      total += mass[i];
+      if (peak[i] > best) best = peak[i], best_tempo = i;
     }
+    // The first position of the best tempo holding the maximum.
+    const int len = m.interval[best_tempo];
+    const double* s = alpha.data() + m.offset[best_tempo];
+    best_pos = 0;
+    for (int p = 0, slot = head[best_tempo]; p < len; ++p, slot = slot + 1 == len ? 0 : slot + 1)
+      if (s[slot] == best) {
+        best_pos = p;
+        break;
+      }
     if (!(total > 0.0) || !std::isfinite(total)) {  // underflow: start over
       std::fill(alpha.begin(), alpha.end(), 1.0 / double(alpha.size()));
+      std::fill(head.begin(), head.end(), 0);
+      scale_next = 1.0;
       confidence = 0.0;
     } else {
-      for (double& v : alpha) v /= total;
+      int e = 0;
+      std::frexp(total, &e);
+      scale_next = std::ldexp(1.0, -e);
       double near = 0.0;
       const double t0 = m.interval[best_tempo];
       for (std::size_t i = 0; i < n; ++i)
-        if (std::abs(m.interval[i] / t0 - 1.0) <= 0.04) near += mass[i] / total;
-      confidence = near;
+        if (std::abs(m.interval[i] / t0 - 1.0) <= 0.04) near += mass[i];
+      confidence = near / total;
     }
     ++frames;
   }
@@ -128,10 +243,15 @@ struct LearnedTracker::Impl {
     out.reserve(4);
   }
 
-  std::span<const TrackedBeat> push(std::span<const float> hop) {
+  std::span<const TrackedBeat> push(std::span<const float> hop) { return push_frame(spec.push(hop)); }
+  std::span<const TrackedBeat> push_spectrum(std::span<const std::complex<float>> X) {
+    return push_frame(spec.push_spectrum(X));
+  }
+
+  // One spectrogram frame, a hop of audio after the last.
+  std::span<const TrackedBeat> push_frame(std::span<const float> frame) {
     out.clear();
-    const auto frame = spec.push(hop);
-    samples += std::int64_t(hop.size());
+    samples += net->features().hop;
     const auto act = stream.push(frame);
     last_activation = act.beat;
     filter.push(act.beat);
@@ -164,6 +284,10 @@ std::span<const TrackedBeat> LearnedTracker::push_audio(std::span<const float> h
   util::check_size("learned tracker", "push needs exactly", std::size_t(this->hop()), hop.size(), "samples");
   return impl_->push(hop);
 }
+std::span<const TrackedBeat> LearnedTracker::push_spectrum(std::span<const std::complex<float>> frame) {
+  return impl_->push_spectrum(frame);  // LogSpectrogram checks the size
+}
+StftConfig LearnedTracker::stft() const { return impl_->spec.stft(); }
 std::span<const TrackedBeat> LearnedTracker::finish() {
   impl_->out.clear();
   return impl_->out;
@@ -225,6 +349,11 @@ class CausalBlocks final : public BlockTracker {
       for (const TrackedBeat& b : tracker_.push_audio(std::span<const float>(pending_).subspan(used, hop_)))
         times_.push_back(b.time_s);
     pending_.erase(pending_.begin(), pending_.begin() + long(used));
+  }
+  std::optional<StftConfig> spectrum() const override { return tracker_.stft(); }
+  void push_spectrum(std::span<const std::complex<float>> frame) override {
+    samples_ += hop_;
+    for (const TrackedBeat& b : tracker_.push_spectrum(frame)) times_.push_back(b.time_s);
   }
   Beats finish() override { return collect(tracker_, times_, double(samples_) / tracker_.sample_rate()); }
 

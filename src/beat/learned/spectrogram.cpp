@@ -32,7 +32,7 @@ struct LogSpectrogram::Impl {
   Stft stft;
   detail::LogFilterbank bank;
   float mag_scale;  // |X| * mag_scale = amplitude of a sine at that bin (Hann)
-  std::vector<float> magnitude, sum, out;
+  std::vector<float> magnitude, x_re, x_im, sum, out;
   std::vector<float> pending;  // push_samples' part of a hop
 
   explicit Impl(const SpectrogramConfig& c)
@@ -41,16 +41,15 @@ struct LogSpectrogram::Impl {
         bank(c.sample_rate, c.frame, c.min_freq_hz, c.max_freq_hz, c.bands_per_octave),
         mag_scale(4.0f / float(c.frame)),
         magnitude(std::size_t(c.frame / 2 + 1)),
+        x_re(magnitude.size()),
+        x_im(magnitude.size()),
         sum(std::size_t(bank.bands)),
         out(std::size_t(bank.bands)) {}
 
-  std::span<const float> push(std::span<const float> hop) {
-    const auto X = stft.push(hop);
-    const float* xs = reinterpret_cast<const float*>(X.data());
-    for (std::size_t k = 0; k < X.size(); ++k) {
-      const float re = xs[2 * k] * mag_scale, im = xs[2 * k + 1] * mag_scale;
-      magnitude[k] = std::sqrt(re * re + im * im);
-    }
+  std::span<const float> push(std::span<const float> hop) { return push_spectrum(stft.push(hop)); }
+
+  std::span<const float> push_spectrum(std::span<const std::complex<float>> X) {
+    detail::magnitudes(X, mag_scale, x_re.data(), x_im.data(), magnitude.data());
     bank.apply(magnitude.data(), float(cfg.log_gain), sum.data(), out.data());
     return out;
   }
@@ -67,6 +66,14 @@ std::span<const float> LogSpectrogram::push(std::span<const float> hop) {
   util::check_size("spectrogram", "push needs exactly", std::size_t(impl_->cfg.hop), hop.size(), "samples");
   return impl_->push(hop);
 }
+
+std::span<const float> LogSpectrogram::push_spectrum(std::span<const std::complex<float>> frame) {
+  util::check_size("spectrogram", "push_spectrum needs exactly", std::size_t(impl_->cfg.frame / 2 + 1), frame.size(),
+                   "bins");
+  return impl_->push_spectrum(frame);
+}
+
+StftConfig LogSpectrogram::stft() const { return impl_->stft.config(); }
 
 void LogSpectrogram::push_samples(std::span<const float> samples, FeatureMatrix& out) {
   const std::size_t hop = std::size_t(impl_->cfg.hop);

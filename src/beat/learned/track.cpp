@@ -136,6 +136,17 @@ class LearnedBlocks final : public BlockTracker {
     samples_ += samples.size();
     spec_.push_samples(samples, m_);
   }
+  void expect(Seconds duration_s) override {
+    const double frames = duration_s * net_.features().frame_rate_hz() + 2.0;
+    m_.data.reserve(std::size_t(frames) * std::size_t(spec_.bands()));
+  }
+  std::optional<StftConfig> spectrum() const override { return spec_.stft(); }
+  void push_spectrum(std::span<const std::complex<float>> frame) override {
+    samples_ += std::size_t(net_.features().hop);
+    if (m_.bands == 0) m_.bands = spec_.bands();
+    const auto bands = spec_.push_spectrum(frame);
+    m_.data.insert(m_.data.end(), bands.begin(), bands.end());
+  }
   Beats finish() override {
     m_.bands = spec_.bands();  // a stream too short for one hop still has bands
     return decode(m_, double(samples_) / net_.features().sample_rate, net_, cfg_, keep_);

@@ -13,6 +13,41 @@
 
 namespace robodance::beat {
 
+namespace {
+// Per bin: the magnitude, and the complex-domain deviation from the target
+// (the previous magnitude with the phase advanced linearly, m1 * u1^2 *
+// conj(u2) for the unit phasors u1, u2 of the two previous frames), kept
+// only where the energy rises (Dixon 2006: a decaying note is not a beat).
+// Updates the phasors and m1 for the next frame. On plain floats (std::abs
+// of a complex is hypotf, most of the time otherwise), restrict pointers and
+// no reduction, a free function: so that it vectorises (GCC left it scalar
+// as a member function's loop, and with the sum inside).
+void complex_domain_terms(int nbins, const float* __restrict xr, const float* __restrict xi, float* __restrict m1,
+                          float* __restrict a_re, float* __restrict a_im, float* __restrict b_re,
+                          float* __restrict b_im, float* __restrict mag, float* __restrict rise) {
+  constexpr float tiny = 1e-12f;
+  for (int k = 0; k < nbins; ++k) {
+    const float re = xr[k], im = xi[k];
+    const float m = std::sqrt(re * re + im * im);
+    const float ur = a_re[k], ui = a_im[k], vr = b_re[k], vi = b_im[k];
+    const float ar = ur * ur - ui * ui, ai = 2.0f * ur * ui;
+    const float tr = m1[k] * (ar * vr + ai * vi);
+    const float ti = m1[k] * (ai * vr - ar * vi);
+    const float dr = re - tr, di = im - ti;
+    const float dev = std::sqrt(dr * dr + di * di);
+    rise[k] = m > m1[k] ? dev : 0.0f;
+    b_re[k] = ur;
+    b_im[k] = ui;
+    const bool some = m > tiny;
+    const float inv = 1.0f / (some ? m : 1.0f);
+    a_re[k] = some ? re * inv : 1.0f;
+    a_im[k] = some ? im * inv : 0.0f;
+    m1[k] = m;
+    mag[k] = m;
+  }
+}
+}  // namespace
+
 struct MultifeatureOnset::Impl {
   MultifeatureConfig cfg;
   Stft stft;
@@ -26,6 +61,8 @@ struct MultifeatureOnset::Impl {
   std::vector<float> mag1;                   // |X| of the previous frame
   std::vector<float> u1_re, u1_im, u2_re, u2_im;  // unit phasors of the two previous frames
   std::vector<float> magnitude;              // scratch: |X| of this frame
+  std::vector<float> rising;                 // scratch: each bin's complex-domain term
+  std::vector<float> x_re, x_im;             // scratch: this frame's bins, scaled
   std::vector<float> pending;      // samples short of a hop (push_samples)
   std::size_t pending_n = 0;
   long frames_seen = 0;
@@ -46,6 +83,9 @@ struct MultifeatureOnset::Impl {
     const std::size_t nb = std::size_t(cfg.frame / 2 + 1);
     mag1.assign(nb, 0.0f);
     magnitude.assign(nb, 0.0f);
+    rising.assign(nb, 0.0f);
+    x_re.assign(nb, 0.0f);
+    x_im.assign(nb, 0.0f);
     u1_re.assign(nb, 1.0f);
     u2_re.assign(nb, 1.0f);
     u1_im.assign(nb, 0.0f);
@@ -53,44 +93,17 @@ struct MultifeatureOnset::Impl {
     pending.assign(cfg.hop, 0.0f);
   }
 
-  void push(std::span<const float> hop) {
-    const auto X = stft.push(hop);
-    // Magnitudes and complex domain in one pass over the bins, on plain
-    // floats (std::abs of a complex is hypotf: most of the time otherwise).
-    float cd = 0.0f;
-    constexpr float tiny = 1e-12f;
+  void push(std::span<const float> hop) { push_spectrum(stft.push(hop)); }
+
+  void push_spectrum(std::span<const std::complex<float>> X) {
     const int nbins = int(X.size());
-    // Local restrict pointers: without them every store reloads every array.
-    const float* __restrict xs = reinterpret_cast<const float*>(X.data());  // interleaved re, im
-    float* __restrict m1 = mag1.data();
-    float* __restrict a_re = u1_re.data();
-    float* __restrict a_im = u1_im.data();
-    float* __restrict b_re = u2_re.data();
-    float* __restrict b_im = u2_im.data();
-    float* __restrict mag = magnitude.data();
-    const float scale = mag_scale;
-    for (int k = 0; k < nbins; ++k) {
-      const float re = xs[2 * k] * scale, im = xs[2 * k + 1] * scale;
-      const float m = std::sqrt(re * re + im * im);
-      // Target: the previous magnitude with the phase advanced linearly,
-      // m1 * u1^2 * conj(u2) for unit phasors u1, u2 of the two previous frames.
-      const float ur = a_re[k], ui = a_im[k], vr = b_re[k], vi = b_im[k];
-      const float ar = ur * ur - ui * ui, ai = 2.0f * ur * ui;
-      const float tr = m1[k] * (ar * vr + ai * vi);
-      const float ti = m1[k] * (ai * vr - ar * vi);
-      const float dr = re - tr, di = im - ti;
-      // Rising energy only (Dixon 2006): a decaying note is not a beat.
-      const float dev = std::sqrt(dr * dr + di * di);
-      cd += m > m1[k] ? dev : 0.0f;
-      b_re[k] = ur;
-      b_im[k] = ui;
-      const bool some = m > tiny;
-      const float inv = 1.0f / (some ? m : 1.0f);
-      a_re[k] = some ? re * inv : 1.0f;
-      a_im[k] = some ? im * inv : 0.0f;
-      m1[k] = m;
-      mag[k] = m;
-    }
+    for (int k = 0; k < nbins; ++k)
+      x_re[std::size_t(k)] = X[std::size_t(k)].real() * mag_scale, x_im[std::size_t(k)] = X[std::size_t(k)].imag() * mag_scale;
+    complex_domain_terms(nbins, x_re.data(), x_im.data(), mag1.data(), u1_re.data(), u1_im.data(), u2_re.data(),
+                         u2_im.data(), magnitude.data(), rising.data());
+    // The sum keeps its order (a float sum reordered is another number).
+    float cd = 0.0f;
+    for (int k = 0; k < nbins; ++k) cd += rising[std::size_t(k)];
     std::vector<float>& cur = log_bands[ring_pos];
     bank.apply(magnitude.data(), float(cfg.log_gain), band_sum.data(), cur.data());
     const std::vector<float>& old = log_bands[(ring_pos + 1) % (cfg.flux_lag + 1)];
@@ -125,6 +138,12 @@ MultifeatureOnset& MultifeatureOnset::operator=(MultifeatureOnset&&) noexcept = 
 void MultifeatureOnset::push(std::span<const float> hop) {
   util::check_size("multifeature onset", "push needs exactly", std::size_t(impl_->cfg.hop), hop.size(), "samples");
   impl_->push(hop);
+}
+
+void MultifeatureOnset::push_spectrum(std::span<const std::complex<float>> frame) {
+  util::check_size("multifeature onset", "push_spectrum needs exactly", std::size_t(impl_->cfg.frame / 2 + 1),
+                   frame.size(), "bins");
+  impl_->push_spectrum(frame);
 }
 
 void MultifeatureOnset::push_samples(std::span<const float> samples) {

@@ -30,6 +30,7 @@ Beats analyse_file(const std::string& path, const AnalyseConfig& cfg) {
   if (cfg.method == Method::committee) {
     CommitteeConfig ccfg;
     ccfg.sample_rate = cfg.sample_rate;
+    ccfg.parallel = cfg.parallel;
     return track_committee(path, ccfg, cfg.on_progress).kept;
   }
   if (cfg.method == Method::learned) {

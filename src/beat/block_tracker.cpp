@@ -1,7 +1,12 @@
 #include "robodance/beat/block_tracker.hpp"
 
 #include <algorithm>
+#include <deque>
+#include <exception>
+#include <semaphore>
 #include <stdexcept>
+#include <system_error>
+#include <thread>
 
 #include "robodance/audio/decoder.hpp"
 #include "robodance/error.hpp"
@@ -12,7 +17,154 @@ void BlockTracker::push_spectrum(std::span<const std::complex<float>>) {
   throw std::logic_error("block tracker: push_spectrum() on a tracker without spectrum()");
 }
 
-std::vector<Beats> track_blocks(audio::MonoStream& stream, std::span<BlockTracker* const> trackers) {
+namespace {
+
+// The stream cut into hops and each hop's STFT frame handed to on_frame;
+// returns the last samples, short of a hop.
+template <class OnFrame>
+std::vector<float> frames_of(audio::MonoStream& stream, const StftConfig& cfg, OnFrame&& on_frame) {
+  Stft stft(cfg);
+  const std::size_t hop = std::size_t(cfg.hop);
+  std::vector<float> pending;
+  pending.reserve(hop);
+  for (auto block = stream.next(); !block.empty(); block = stream.next()) {
+    std::span<const float> rest = block;
+    while (!rest.empty()) {
+      const std::size_t n = std::min(hop - pending.size(), rest.size());
+      pending.insert(pending.end(), rest.begin(), rest.begin() + long(n));
+      rest = rest.subspan(n);
+      if (pending.size() < hop) break;
+      on_frame(stft.push(pending));
+      pending.clear();
+    }
+  }
+  return pending;
+}
+
+std::vector<Beats> finish_all(std::span<BlockTracker* const> trackers, std::span<const float> tail) {
+  std::vector<Beats> out;
+  out.reserve(trackers.size());
+  for (BlockTracker* t : trackers) {
+    t->push(tail);  // short of a hop: counted, not framed
+    out.push_back(t->finish());
+  }
+  return out;
+}
+
+// Each tracker in a thread of its own, fed the decoder's frames a batch at
+// a time: while they take one batch the decoder fills the other. A
+// tracker's own work is done in the same order as alone, so its beats are
+// the same bit for bit. Returns false (having started nothing that still
+// runs) when the threads cannot be made.
+class Workers {
+ public:
+  Workers(std::span<BlockTracker* const> trackers, std::size_t bins) : trackers_(trackers), bins_(bins) {
+    for (auto& b : batch_) b.frames.resize(kBatch * bins);
+    errors_.resize(trackers.size());
+    out_.resize(trackers.size());
+    for (std::size_t i = 0; i < trackers.size(); ++i) go_.emplace_back(0);
+  }
+  ~Workers() { stop(true); }
+
+  bool start() {
+    try {
+      for (std::size_t i = 0; i < trackers_.size(); ++i) threads_.emplace_back([this, i] { run(i); });
+    } catch (const std::system_error&) {
+      stop(true);
+      return false;
+    }
+    return true;
+  }
+
+  void add(std::span<const std::complex<float>> frame) {
+    Batch& b = batch_[filling_];
+    std::copy(frame.begin(), frame.end(), b.frames.begin() + long(b.count * bins_));
+    if (++b.count == kBatch) publish();
+  }
+
+  std::vector<Beats> finish(std::vector<float> tail) {
+    if (batch_[filling_].count > 0) publish();
+    wait_taken();
+    tail_ = std::move(tail);
+    stop(false);
+    for (const auto& e : errors_)
+      if (e) std::rethrow_exception(e);
+    return std::move(out_);
+  }
+
+ private:
+  static constexpr std::size_t kBatch = 64;  ///< frames per hand-over
+  struct Batch {
+    std::vector<std::complex<float>> frames;
+    std::size_t count = 0;
+  };
+
+  void wait_taken() {
+    if (!published_) return;
+    for (std::size_t i = 0; i < trackers_.size(); ++i) taken_.acquire();
+    published_ = false;
+  }
+  void publish() {
+    wait_taken();  // the workers are done with the other batch
+    for (auto& g : go_) g.release();
+    published_ = true;
+    filling_ ^= 1;
+    batch_[filling_].count = 0;
+  }
+  void stop(bool abort) {
+    if (threads_.empty()) return;
+    if (abort) wait_taken();
+    aborted_ = abort;
+    stopping_ = true;
+    for (std::size_t i = 0; i < threads_.size(); ++i) go_[i].release();
+    for (auto& t : threads_) t.join();
+    threads_.clear();
+  }
+  void take(std::size_t i, const Batch& b) {
+    try {
+      for (std::size_t f = 0; f < b.count; ++f)
+        trackers_[i]->push_spectrum(std::span(b.frames).subspan(f * bins_, bins_));
+    } catch (...) {
+      errors_[i] = std::current_exception();
+    }
+  }
+  void run(std::size_t i) {
+    for (int k = 0;; k ^= 1) {
+      go_[i].acquire();
+      if (stopping_) break;
+      if (!errors_[i]) take(i, batch_[k]);  // after an error, only keep step with the others
+      taken_.release();
+    }
+    if (aborted_ || errors_[i]) return;
+    try {
+      trackers_[i]->push(tail_);
+      out_[i] = trackers_[i]->finish();
+    } catch (...) {
+      errors_[i] = std::current_exception();
+    }
+  }
+
+  std::span<BlockTracker* const> trackers_;
+  std::size_t bins_;
+  Batch batch_[2];
+  int filling_ = 0;
+  bool published_ = false;
+  // The semaphores order everything else: a worker reads a batch, tail_ and
+  // the flags only after acquiring go_, the main thread refills a batch only
+  // after every worker released taken_.
+  std::deque<std::binary_semaphore> go_;
+  std::counting_semaphore<> taken_{0};
+  bool stopping_ = false, aborted_ = false;
+  std::vector<float> tail_;
+  std::vector<std::exception_ptr> errors_;
+  std::vector<Beats> out_;
+  std::vector<std::thread> threads_;
+};
+
+}  // namespace
+
+std::vector<Beats> track_blocks(audio::MonoStream& stream, std::span<BlockTracker* const> trackers,
+                                bool parallel) {
   for (const BlockTracker* t : trackers)
     if (t->sample_rate() != stream.sample_rate())
       throw Error(stream.info().path, "stream at " + std::to_string(stream.sample_rate()) + " Hz, a tracker needs " +
@@ -27,32 +179,22 @@ std::vector<Beats> track_blocks(audio::MonoStream& stream, std::span<BlockTracke
                        return c && c->sample_rate == shared->sample_rate && c->frame == shared->frame &&
                               c->hop == shared->hop;
                      });
-  if (share) {
-    Stft stft(*shared);
-    const std::size_t hop = std::size_t(shared->hop);
-    std::vector<float> pending;
-    pending.reserve(hop);
-    for (auto block = stream.next(); !block.empty(); block = stream.next()) {
-      std::span<const float> rest = block;
-      while (!rest.empty()) {
-        const std::size_t n = std::min(hop - pending.size(), rest.size());
-        pending.insert(pending.end(), rest.begin(), rest.begin() + long(n));
-        rest = rest.subspan(n);
-        if (pending.size() < hop) break;
-        const auto frame = stft.push(pending);
-        for (BlockTracker* t : trackers) t->push_spectrum(frame);
-        pending.clear();
-      }
-    }
-    for (BlockTracker* t : trackers) t->push(pending);  // short of a hop: counted, not framed
-  } else {
+  if (!share) {
     for (auto block = stream.next(); !block.empty(); block = stream.next())
       for (BlockTracker* t : trackers) t->push(block);
+    return finish_all(trackers, {});
   }
-  std::vector<Beats> out;
-  out.reserve(trackers.size());
-  for (BlockTracker* t : trackers) out.push_back(t->finish());
-  return out;
+  if (parallel) {
+    Workers w(trackers, std::size_t(shared->bins()));
+    if (w.start()) {
+      auto tail = frames_of(stream, *shared, [&](std::span<const std::complex<float>> frame) { w.add(frame); });
+      return w.finish(std::move(tail));
+    }
+  }
+  const auto tail = frames_of(stream, *shared, [&](std::span<const std::complex<float>> frame) {
+    for (BlockTracker* t : trackers) t->push_spectrum(frame);
+  });
+  return finish_all(trackers, tail);
 }
 
 Beats track_blocks(audio::MonoStream& stream, BlockTracker& tracker) {

@@ -45,6 +45,7 @@ beat::AnalyseConfig analyse_config(const BeatOptions& o) {
   beat::AnalyseConfig cfg;
   cfg.method = beat::parse_method(o.method);
   cfg.realtime = o.realtime;
+  cfg.parallel = cores_to_spare(std::min(o.jobs, int(o.files.size())));
   return cfg;
 }
 
@@ -160,6 +161,7 @@ void register_beat_commands(CLI::App& app) {
     check_outputs({plot_file}, {plot_out});
     beat::AnalyseConfig cfg;
     cfg.method = beat::parse_method(plot_method);
+    cfg.parallel = cores_to_spare(1);
     const beat::Beats found = beat::analyse_file(plot_file, cfg);
     const std::vector<float> audio = audio::load_mono(plot_file, cfg.sample_rate);
     // Panel (c) is the paper's complex-domain onset function, as in its Figure 2.

@@ -61,6 +61,7 @@ struct Track {
 Track beats_of(const std::string& file, const std::string& method) {
   beat::AnalyseConfig cfg;
   cfg.method = beat::parse_method(method);
+  cfg.parallel = cores_to_spare(1);
   Track t{beat::analyse_file(file, cfg), 0.0};
   if (t.beats.silent || t.beats.times_s.size() < 5 || !(t.beats.bpm > 0))
     throw Error(file, "no detectable beats: nothing to dance to");

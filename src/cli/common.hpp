@@ -39,6 +39,10 @@ CLI::Validator real_range(double lo, double hi, bool lo_open = false);
 /// (util::check_distinct). Empty names are skipped.
 void check_outputs(const std::vector<std::string>& inputs, const std::vector<std::string>& outputs);
 
+/// Whether a command running `busy` jobs at once leaves a core idle: one
+/// file's committee may then run its members in threads of their own.
+bool cores_to_spare(int busy);
+
 /// Runs job(i) for i in [0, n) on `jobs` threads. A job that throws records its
 /// message (printed as "robodance: MESSAGE" on stderr, in input order) and the
 /// others go on. Returns the number of failed jobs.

@@ -11,6 +11,7 @@
 #include "robodance/beat/learned.hpp"
 #include "robodance/beat/multifeature.hpp"
 #include "robodance/beat/paper.hpp"
+#include "robodance/error.hpp"
 #include "support/test_support.hpp"
 
 namespace robodance::beat {
@@ -44,7 +45,7 @@ TEST(BlockTracker, OneDecodeGivesEachTrackerItsOwnBeats) {
   }
 }
 
-TEST(BlockTracker, TrackersOfOneStftShareItAndGetTheirOwnBeatsBitForBit) {
+TEST(BlockTracker, TrackersOfOneStftShareItAndGetTheirOwnBeatsBitForBitAlsoInParallel) {
   test::TempDir dir;
   const std::string wav = dir.file("drums.wav");
   // 20 s and 123 samples: the last samples do not fill a hop.
@@ -60,24 +61,76 @@ TEST(BlockTracker, TrackersOfOneStftShareItAndGetTheirOwnBeatsBitForBit) {
     t.push_back(multifeature_block_tracker(MultifeatureConfig{}));
     return t;
   };
-  const auto shared = make(), apart = make();
-  for (const auto& t : shared) {
-    ASSERT_TRUE(t->spectrum().has_value());
-    EXPECT_EQ(t->spectrum()->frame, 2048);
-    EXPECT_EQ(t->spectrum()->hop, 441);
-  }
-  audio::MonoStream together(wav);
-  BlockTracker* const all[] = {shared[0].get(), shared[1].get(), shared[2].get()};
-  const std::vector<Beats> got = track_blocks(together, all);
+  const auto apart = make();
+  std::vector<Beats> own;
   for (std::size_t i = 0; i < 3; ++i) {
     audio::MonoStream alone(wav);
-    const Beats own = track_blocks(alone, *apart[i]);  // one tracker: its own STFT, fed samples
-    EXPECT_EQ(got[i].times_s, own.times_s) << i;
-    EXPECT_EQ(got[i].bpm, own.bpm) << i;
-    EXPECT_EQ(got[i].downbeats_s, own.downbeats_s) << i;
-    EXPECT_EQ(got[i].duration_s, own.duration_s) << i;
-    EXPECT_DOUBLE_EQ(got[i].duration_s, double(x.size()) / 44100.0) << i;
-    EXPECT_GE(test::beat_f_measure(test::beat_grid(104.0, 20.0), got[i].times_s), 0.9) << i;
+    own.push_back(track_blocks(alone, *apart[i]));  // one tracker: its own STFT, fed samples
+  }
+  for (bool parallel : {false, true}) {
+    const auto shared = make();
+    for (const auto& t : shared) {
+      ASSERT_TRUE(t->spectrum().has_value());
+      EXPECT_EQ(t->spectrum()->frame, 2048);
+      EXPECT_EQ(t->spectrum()->hop, 441);
+    }
+    audio::MonoStream together(wav);
+    BlockTracker* const all[] = {shared[0].get(), shared[1].get(), shared[2].get()};
+    const std::vector<Beats> got = track_blocks(together, all, parallel);
+    for (std::size_t i = 0; i < 3; ++i) {
+      EXPECT_EQ(got[i].times_s, own[i].times_s) << i << parallel;
+      EXPECT_EQ(got[i].bpm, own[i].bpm) << i << parallel;
+      EXPECT_EQ(got[i].downbeats_s, own[i].downbeats_s) << i << parallel;
+      EXPECT_EQ(got[i].duration_s, own[i].duration_s) << i << parallel;
+      EXPECT_DOUBLE_EQ(got[i].duration_s, double(x.size()) / 44100.0) << i;
+      EXPECT_GE(test::beat_f_measure(test::beat_grid(104.0, 20.0), got[i].times_s), 0.9) << i;
+    }
+  }
+}
+
+// A tracker of the shared STFT that counts its frames and fails on cue.
+class Failing final : public BlockTracker {
+ public:
+  explicit Failing(long fail_at) : fail_at_(fail_at) {}
+  int sample_rate() const override { return 44100; }
+  void push(std::span<const float> samples) override { tail += samples.size(); }
+  std::optional<StftConfig> spectrum() const override { return StftConfig{44100, 2048, 441}; }
+  void push_spectrum(std::span<const std::complex<float>> frame) override {
+    if (frame.size() != 1025) throw std::logic_error("wrong frame");
+    if (++frames == fail_at_) throw Error("failing tracker", "gave up at frame " + std::to_string(frames));
+  }
+  Beats finish() override {
+    if (fail_at_ == 0) throw Error("failing tracker", "gave up at the end");
+    Beats b;
+    b.duration_s = double(frames * 441 + long(tail)) / 44100.0;
+    return b;
+  }
+  long frames = 0;
+  std::size_t tail = 0;
+
+ private:
+  long fail_at_;  ///< frame to fail at; 0: fail in finish(); -1: never
+};
+
+TEST(BlockTracker, InParallelATrackersErrorReachesTheCallerAndNothingHangs) {
+  test::TempDir dir;
+  const std::string wav = dir.file("a.wav");
+  audio::write_wav(wav, test::click_track(120.0, 10.0), 44100, 1);  // 1000 frames and 0 samples over
+  for (long fail_at : {1L, 70L, 999L, 0L, -1L}) {
+    Failing a(-1), b(fail_at), c(-1);
+    audio::MonoStream stream(wav);
+    BlockTracker* const all[] = {&a, &b, &c};
+    if (fail_at < 0) {
+      const auto got = track_blocks(stream, all, true);
+      for (const Beats& g : got) EXPECT_DOUBLE_EQ(g.duration_s, 10.0);
+      EXPECT_EQ(a.frames, 1000);
+      continue;
+    }
+    const std::string want = fail_at ? "failing tracker: gave up at frame " + std::to_string(fail_at)
+                                     : "failing tracker: gave up at the end";
+    EXPECT_EQ(test::error_of([&] { track_blocks(stream, all, true); }), want);
+    EXPECT_EQ(a.frames, 1000) << fail_at;  // the others went on to the end
+    EXPECT_EQ(b.frames, fail_at ? fail_at : 1000);  // the failed one took no frame after its error
   }
 }
 

@@ -111,6 +111,25 @@ TEST(Committee, KeepsAMembersBeatsWhole) {
       << "every downbeat on a bar of the drum pattern (4 beats)";
 }
 
+TEST(Committee, InParallelTheSameMembersBeatsBitForBit) {
+  test::TempDir dir;
+  const std::string wav = dir.file("drums.wav");
+  audio::write_wav(wav, test::drum_pattern(97.0, 25.0, 44100, 0.31), 44100, 1);
+  CommitteeConfig par;
+  par.parallel = true;
+  const CommitteeResult a = track_committee(wav), b = track_committee(wav, par);
+  ASSERT_EQ(a.members.size(), b.members.size());
+  for (std::size_t i = 0; i < a.members.size(); ++i) {
+    EXPECT_EQ(a.members[i].times_s, b.members[i].times_s) << a.names[i];
+    EXPECT_EQ(a.members[i].bpm, b.members[i].bpm) << a.names[i];
+    EXPECT_EQ(a.members[i].downbeats_s, b.members[i].downbeats_s) << a.names[i];
+  }
+  EXPECT_EQ(a.chosen, b.chosen);
+  EXPECT_EQ(a.kept.times_s, b.kept.times_s);
+  EXPECT_EQ(a.kept.downbeats_s, b.kept.downbeats_s);
+  EXPECT_GE(test::beat_f_measure(test::beat_grid(97.0, 25.0, 0.31), b.kept.times_s), 0.9);
+}
+
 TEST(Committee, KeepsTheMemberTheOthersAgreeWithMost) {
   // A rendered MIDI clip (tests/fixtures/pop909_880_piano): the kept member
   // is the one whose mean agreement with the other two is highest.

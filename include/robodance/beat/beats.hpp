@@ -51,6 +51,9 @@ struct AnalyseConfig {
   Method method = default_method;
   bool realtime = false;   ///< causal tracker: the beats as the streaming object predicted them
   int sample_rate = 44100; ///< analysis rate [Hz]
+  /// A method made of several trackers (the committee) may run them in
+  /// threads of their own (CommitteeConfig::parallel).
+  bool parallel = false;
   /// Seconds of the file decoded so far and its duration, after each block. Nullable.
   std::function<void(double read_s, double duration_s)> on_progress;
 };

@@ -49,7 +49,10 @@ class BlockTracker {
 /// stream.sample_rate(); throws Error naming the file otherwise) and returns
 /// their beats in the same order. Several trackers with the same spectrum()
 /// share one STFT; their beats are the same as when each makes its own.
-std::vector<Beats> track_blocks(audio::MonoStream& stream, std::span<BlockTracker* const> trackers);
+/// `parallel`: those run each in a thread of its own (same beats, bit for
+/// bit; serially when threads cannot be made).
+std::vector<Beats> track_blocks(audio::MonoStream& stream, std::span<BlockTracker* const> trackers,
+                                bool parallel = false);
 /// The same for one tracker: a method's track_*(MonoStream&).
 Beats track_blocks(audio::MonoStream& stream, BlockTracker& tracker);
 

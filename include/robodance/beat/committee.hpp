@@ -45,6 +45,10 @@ std::size_t most_agreed(const std::vector<std::vector<Seconds>>& candidates, con
 struct CommitteeConfig {
   AgreementConfig agreement;
   int sample_rate = 44100;  ///< multifeature's analysis rate [Hz]
+  /// Each member in a thread of its own (track_blocks): the same beats in
+  /// about half the time on two cores; off where files already run in
+  /// parallel.
+  bool parallel = false;
 };
 
 /// The members' beats for `path`, the index of the one the committee keeps

@@ -101,7 +101,7 @@ CommitteeResult track_committee(const std::string& path, const CommitteeConfig& 
     std::vector<std::size_t> index;
     for (std::size_t i = 0; i < members.size(); ++i)
       if (members[i]->sample_rate() == rates[k]) these.push_back(members[i].get()), index.push_back(i);
-    std::vector<Beats> got = track_blocks(stream, these);
+    std::vector<Beats> got = track_blocks(stream, these, cfg.parallel);
     for (std::size_t j = 0; j < got.size(); ++j) r.members[index[j]] = std::move(got[j]);
   }
   std::vector<std::vector<Seconds>> times;

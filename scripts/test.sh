@@ -13,13 +13,14 @@ cmake --build --preset "$preset"
 if [ "$preset" = tsan ]; then
   # What runs more than one thread: the live audio path (the capture ring,
   # pipes, a file played at speed, JACK, playback), the live dancer and its
-  # thread, the live commands, the learner's path prefetch and PathMemo.
+  # thread, the live commands, the learner's path prefetch and PathMemo,
+  # the block trackers run in threads of their own (the committee).
   # The rest of the suite is single-threaded.
   # (cli.Cli.ALiveSessionLogRendersToAVideo is left out: its live part is the
   # others', and its video is Mesa's threads, uninstrumented.)
   threaded='^(audio\.(PushSource|Pipe|PipeWav|FileAtSpeed|Device|JackDevice|Playback)\.'
   threaded+='|dance\.(LiveDance|LiveSession)\.|cli\.Cli\.Live|cli\.LiveJack\.'
-  threaded+='|learn\.Learn\.|robot\.PathMemo\.)'
+  threaded+='|learn\.Learn\.|robot\.PathMemo\.|beat\.(BlockTracker|Committee)\.)'
   ctest --preset tsan -R "$threaded"
   # The ROS backend, the simulated robot's servo thread and their callbacks,
   # serially and in real time as below. A test that fails is run once more

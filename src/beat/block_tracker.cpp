@@ -1,6 +1,7 @@
 #include "robodance/beat/block_tracker.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <deque>
 #include <exception>
 #include <semaphore>
@@ -77,18 +78,19 @@ class Workers {
   }
 
   void add(std::span<const std::complex<float>> frame) {
+    if (failed_.load(std::memory_order_relaxed)) fail();  // no point decoding on
     Batch& b = batch_[filling_];
     std::copy(frame.begin(), frame.end(), b.frames.begin() + long(b.count * bins_));
     if (++b.count == kBatch) publish();
   }
 
   std::vector<Beats> finish(std::vector<float> tail) {
+    if (failed_.load(std::memory_order_relaxed)) fail();
     if (batch_[filling_].count > 0) publish();
     wait_taken();
     tail_ = std::move(tail);
     stop(false);
-    for (const auto& e : errors_)
-      if (e) std::rethrow_exception(e);
+    rethrow();
     return std::move(out_);
   }
 
@@ -99,6 +101,16 @@ class Workers {
     std::size_t count = 0;
   };
 
+  // A tracker failed: the others stop where they are, and its error is the answer.
+  [[noreturn]] void fail() {
+    stop(true);
+    rethrow();
+    throw std::logic_error("block tracker: a failure without an error");
+  }
+  void rethrow() const {
+    for (const auto& e : errors_)
+      if (e) std::rethrow_exception(e);
+  }
   void wait_taken() {
     if (!published_) return;
     for (std::size_t i = 0; i < trackers_.size(); ++i) taken_.acquire();
@@ -126,6 +138,7 @@ class Workers {
         trackers_[i]->push_spectrum(std::span(b.frames).subspan(f * bins_, bins_));
     } catch (...) {
       errors_[i] = std::current_exception();
+      failed_.store(true, std::memory_order_relaxed);
     }
   }
   void run(std::size_t i) {
@@ -155,6 +168,9 @@ class Workers {
   std::deque<std::binary_semaphore> go_;
   std::counting_semaphore<> taken_{0};
   bool stopping_ = false, aborted_ = false;
+  // Set by a worker whose tracker threw, read by the main thread between
+  // frames; errors_ itself is read only after the workers are joined.
+  std::atomic<bool> failed_{false};
   std::vector<float> tail_;
   std::vector<std::exception_ptr> errors_;
   std::vector<Beats> out_;

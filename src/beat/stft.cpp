@@ -8,17 +8,15 @@
 #include <numbers>
 #include <string>
 
+#include "fftw_planner.hpp"
 #include "robodance/util/check.hpp"
 
 namespace robodance::beat {
-namespace {
-// FFTW's planner is not thread-safe; `robodance tempo --jobs N` builds
-// trackers on several threads at once.
-std::mutex& planner_mutex() {
+
+std::mutex& detail::fftw_planner_mutex() {
   static std::mutex m;
   return m;
 }
-}  // namespace
 
 struct Stft::Impl {
   StftConfig cfg;
@@ -40,13 +38,13 @@ struct Stft::Impl {
       window[n] = float(0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * n / cfg.frame));
     ring.assign(cfg.frame, 0.0f);
     spectrum.resize(cfg.bins());
-    std::lock_guard lock(planner_mutex());
+    std::lock_guard lock(detail::fftw_planner_mutex());
     in = fftwf_alloc_real(cfg.frame);
     out = fftwf_alloc_complex(cfg.bins());
     plan = fftwf_plan_dft_r2c_1d(cfg.frame, in, out, FFTW_ESTIMATE);
   }
   ~Impl() {
-    std::lock_guard lock(planner_mutex());
+    std::lock_guard lock(detail::fftw_planner_mutex());
     fftwf_destroy_plan(plan);
     fftwf_free(in);
     fftwf_free(out);

@@ -45,6 +45,28 @@ TEST(BlockTracker, OneDecodeGivesEachTrackerItsOwnBeats) {
   }
 }
 
+// Another tracker seen through: counts what it is fed.
+class Counting final : public BlockTracker {
+ public:
+  explicit Counting(BlockTracker& inner) : inner_(inner) {}
+  int sample_rate() const override { return inner_.sample_rate(); }
+  void push(std::span<const float> samples) override {
+    samples_pushed += samples.size();
+    inner_.push(samples);
+  }
+  Beats finish() override { return inner_.finish(); }
+  void expect(Seconds d) override { inner_.expect(d); }
+  std::optional<StftConfig> spectrum() const override { return inner_.spectrum(); }
+  void push_spectrum(std::span<const std::complex<float>> frame) override {
+    ++frames;
+    inner_.push_spectrum(frame);
+  }
+  std::size_t frames = 0, samples_pushed = 0;
+
+ private:
+  BlockTracker& inner_;
+};
+
 TEST(BlockTracker, TrackersOfOneStftShareItAndGetTheirOwnBeatsBitForBitAlsoInParallel) {
   test::TempDir dir;
   const std::string wav = dir.file("drums.wav");
@@ -75,8 +97,12 @@ TEST(BlockTracker, TrackersOfOneStftShareItAndGetTheirOwnBeatsBitForBitAlsoInPar
       EXPECT_EQ(t->spectrum()->hop, 441);
     }
     audio::MonoStream together(wav);
-    BlockTracker* const all[] = {shared[0].get(), shared[1].get(), shared[2].get()};
+    Counting seen(*shared[1]);
+    BlockTracker* const all[] = {shared[0].get(), &seen, shared[2].get()};
     const std::vector<Beats> got = track_blocks(together, all, parallel);
+    // It was the shared STFT: frames in, and only the short tail as samples.
+    EXPECT_EQ(seen.frames, x.size() / 441);
+    EXPECT_EQ(seen.samples_pushed, x.size() % 441);
     for (std::size_t i = 0; i < 3; ++i) {
       EXPECT_EQ(got[i].times_s, own[i].times_s) << i << parallel;
       EXPECT_EQ(got[i].bpm, own[i].bpm) << i << parallel;
@@ -129,9 +155,36 @@ TEST(BlockTracker, InParallelATrackersErrorReachesTheCallerAndNothingHangs) {
     const std::string want = fail_at ? "failing tracker: gave up at frame " + std::to_string(fail_at)
                                      : "failing tracker: gave up at the end";
     EXPECT_EQ(test::error_of([&] { track_blocks(stream, all, true); }), want);
-    EXPECT_EQ(a.frames, 1000) << fail_at;  // the others went on to the end
     EXPECT_EQ(b.frames, fail_at ? fail_at : 1000);  // the failed one took no frame after its error
+    if (fail_at == 0) {
+      EXPECT_EQ(a.frames, 1000);
+    }
+    // An early failure stops the decoding: the others saw at most the two
+    // batches of 64 frames handed over before the main thread heard of it.
+    if (fail_at == 1 || fail_at == 70) {
+      EXPECT_LE(a.frames, 3 * 64) << fail_at;
+    }
+    EXPECT_EQ(a.frames, c.frames);
   }
+}
+
+TEST(BlockTracker, InParallelAnErrorOfTheDecodingSideEndsTheWorkersAndReachesTheCaller) {
+  test::TempDir dir;
+  const std::string wav = dir.file("a.wav");
+  audio::write_wav(wav, test::click_track(120.0, 20.0), 44100, 1);
+  audio::StreamConfig cfg;
+  int blocks = 0;
+  cfg.on_progress = [&](double, double) {
+    if (++blocks == 20) throw Error("progress", "cancelled");
+  };
+  Failing a(-1), b(-1), c(-1);
+  audio::MonoStream stream(wav, cfg);
+  BlockTracker* const all[] = {&a, &b, &c};
+  EXPECT_EQ(test::error_of([&] { track_blocks(stream, all, true); }), "progress: cancelled");
+  EXPECT_GT(a.frames, 0);
+  EXPECT_LT(a.frames, 2000);  // stopped part-way, none finished
+  EXPECT_EQ(a.frames, b.frames);
+  EXPECT_EQ(a.tail, 0u);
 }
 
 // Records what track_blocks tells it.
@@ -140,8 +193,8 @@ class Recorder final : public BlockTracker {
   int sample_rate() const override { return 44100; }
   void push(std::span<const float> samples) override { pushed += samples.size(); }
   Beats finish() override { return {}; }
-  void expect(Seconds d) override { expected = d; }
-  std::size_t pushed = 0;
+  void expect(Seconds d) override { expected = d, pushed_before_expect = pushed; }
+  std::size_t pushed = 0, pushed_before_expect = 99;
   Seconds expected = -1.0;
 };
 
@@ -154,6 +207,7 @@ TEST(BlockTracker, HearsTheFilesLengthBeforeTheSamples) {
   BlockTracker* const both[] = {&r, &s};  // no spectrum(): fed samples
   track_blocks(stream, both);
   EXPECT_DOUBLE_EQ(r.expected, 3.0);
+  EXPECT_EQ(r.pushed_before_expect, 0u);
   EXPECT_EQ(r.pushed, 3u * 44100u);
   EXPECT_EQ(s.pushed, 3u * 44100u);
   EXPECT_FALSE(r.spectrum().has_value());

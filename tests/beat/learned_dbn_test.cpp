@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "robodance/beat/learned.hpp"
@@ -209,12 +210,14 @@ TEST(BeatDbnFilter, PredictsTheNextBeatOfASteadyActivation) {
 
 // The forward algorithm written plainly, the state space rebuilt from the
 // config's documented meaning: tempo i has period T_i (every whole frame in
-// the range), position p since the beat, the beat region p < after or
-// p >= T_i - before, a tempo change exp(-lambda |T_j / T_i - 1|) at the beat
-// (normalised, under 1e-12 impossible), every state moved one position per
-// frame and the whole normalised to 1.
+// the range, or tempo_states log-spaced ones), position p since the beat,
+// the beat region p < after or p >= T_i - before (a 1/lambda of the period
+// or beat_region_frames), a tempo change exp(-lambda |T_j / T_i - 1|) at the
+// beat (normalised, under 1e-12 impossible), a log-Gaussian tempo prior per
+// frame, every state moved one position per frame, the whole normalised to 1.
 struct PlainForward {
   std::vector<int> period, before, after;
+  std::vector<double> prior;
   std::vector<std::vector<double>> alpha;  // [tempo][position]
   std::vector<double> trans;               // [from * n + to]
   double lambda_obs;
@@ -222,11 +225,21 @@ struct PlainForward {
   int best_pos = 0;
   double confidence = 0.0;
   explicit PlainForward(const BeatDbnConfig& c) : lambda_obs(c.observation_lambda) {
-    for (int T = int(std::lround(60.0 * c.frame_rate_hz / c.max_bpm)); T <= int(std::lround(60.0 * c.frame_rate_hz / c.min_bpm)); ++T) {
-      period.push_back(T);
-      const int region = std::max(1, int(std::ceil(double(T) / c.observation_lambda)));
+    const double lo = 60.0 * c.frame_rate_hz / c.max_bpm, hi = 60.0 * c.frame_rate_hz / c.min_bpm;
+    if (c.tempo_states == 0)
+      for (int T = int(std::lround(lo)); T <= int(std::lround(hi)); ++T) period.push_back(T);
+    for (int k = 0; k < c.tempo_states; ++k) {
+      const double e = std::log2(lo) + (std::log2(hi) - std::log2(lo)) * k / (c.tempo_states - 1);
+      const int T = int(std::lround(std::exp2(e)));
+      if (period.empty() || T != period.back()) period.push_back(T);
+    }
+    for (int T : period) {
+      const int region = c.beat_region_frames ? c.beat_region_frames
+                                              : std::max(1, int(std::ceil(double(T) / c.observation_lambda)));
       before.push_back(region / 2);
       after.push_back(region - region / 2);
+      const double z = std::log2(60.0 * c.frame_rate_hz / T / c.prior_bpm) / c.prior_octaves;
+      prior.push_back(std::exp(-0.5 * z * z * c.prior_weight));
     }
     const std::size_t n = period.size();
     std::size_t states = 0;
@@ -258,7 +271,7 @@ struct PlainForward {
     for (std::size_t i = 0; i < n; ++i)
       for (int p = 0; p < period[i]; ++p) {
         double& v = alpha[i][std::size_t(p)];
-        v *= (p < after[i] || p >= period[i] - before[i]) ? a : off;
+        v *= ((p < after[i] || p >= period[i] - before[i]) ? a : off) * prior[i];
         total += v;
         if (v > best) best = v, best_tempo = i, best_pos = p;
       }
@@ -282,7 +295,11 @@ TEST(BeatDbnFilter, EqualsThePlainForwardAlgorithm) {
     if (u(rng) > 0.15) beats.push_back(f);
   std::vector<float> a = activation(beats, 4000);
   for (std::size_t t = 0; t < a.size(); ++t) a[t] = std::min(1.0f, a[t] + float(0.2 * u(rng) * u(rng) * u(rng)));
-  for (const BeatDbnConfig& cfg : {BeatDbnConfig{}, LearnedTrackerConfig{}.dbn}) {
+  BeatDbnConfig prior, log_spaced, fixed_region;
+  prior.prior_bpm = 80.0, prior.prior_weight = 0.03;
+  log_spaced.tempo_states = 30;
+  fixed_region.beat_region_frames = 3;
+  for (const BeatDbnConfig& cfg : {BeatDbnConfig{}, LearnedTrackerConfig{}.dbn, prior, log_spaced, fixed_region}) {
     BeatDbnFilter f(cfg);
     PlainForward plain(cfg);
     for (std::size_t t = 0; t < a.size(); ++t) {
@@ -293,8 +310,24 @@ TEST(BeatDbnFilter, EqualsThePlainForwardAlgorithm) {
       ASSERT_NEAR(f.confidence(), plain.confidence, 1e-9) << t;
     }
     EXPECT_EQ(f.frames(), 4000);
-    EXPECT_NEAR(f.bpm(), 140.0, 5.0);
+    EXPECT_NEAR(f.bpm(), 140.0, 0.06 * 140.0);  // 30 log-spaced tempi are 4.8 % apart
   }
+}
+
+TEST(BeatDbnFilter, ANanActivationRestartsItButKeepsWhatItSaid) {
+  const auto a = activation(grid(10.0, 50.0, 1000), 1000);  // 120 BPM
+  BeatDbnFilter f;
+  for (float v : a) f.push(v);
+  const double bpm = f.bpm();
+  const int next = f.frames_to_next_beat();
+  ASSERT_NEAR(bpm, 120.0, 3.0);
+  f.push(std::numeric_limits<float>::quiet_NaN());
+  EXPECT_EQ(f.bpm(), bpm);
+  EXPECT_EQ(f.frames_to_next_beat(), next);
+  EXPECT_EQ(f.confidence(), 0.0);
+  EXPECT_EQ(f.frames(), 1001);
+  for (float v : activation(grid(10.0, 50.0, 1000), 1000)) f.push(v);
+  EXPECT_NEAR(f.bpm(), 120.0, 3.0);  // and locks again
 }
 
 TEST(BeatDbnFilter, FollowsATempoStepWithinAFewSeconds) {

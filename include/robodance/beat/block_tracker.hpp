@@ -47,10 +47,13 @@ class BlockTracker {
 
 /// Decodes `stream` once into every tracker (each must take
 /// stream.sample_rate(); throws Error naming the file otherwise) and returns
-/// their beats in the same order. Several trackers with the same spectrum()
-/// share one STFT; their beats are the same as when each makes its own.
+/// their beats in the same order. Several trackers that all have the same
+/// spectrum() share one STFT (one without it: each makes its own); their
+/// beats are the same as when each makes its own.
 /// `parallel`: those run each in a thread of its own (same beats, bit for
-/// bit; serially when threads cannot be made).
+/// bit; serially when threads cannot be made). A tracker that throws stops
+/// the decoding and the others; its error is rethrown (the first tracker's
+/// in the list when several fail).
 std::vector<Beats> track_blocks(audio::MonoStream& stream, std::span<BlockTracker* const> trackers,
                                 bool parallel = false);
 /// The same for one tracker: a method's track_*(MonoStream&).

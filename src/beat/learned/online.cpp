@@ -21,9 +21,9 @@ using Pair = detail::Doubles2;
 
 // Multiplies s[0..len) by w, keeping a running maximum and mass in four
 // pairs of lanes: one pair's maxpd and addpd wait on the last, so fewer
-// lanes leave the loop waiting on latency. The mass is only read as a ratio
-// (the confidence), so its summation order does not matter; the maximum is
-// exact in any order.
+// lanes leave the loop waiting on latency. The maximum is exact in any
+// order; the mass is summed in another order than a plain loop's, so the
+// confidence (a ratio of masses) may differ from one in the last bits.
 struct Lanes {
   Pair m[4] = {}, t[4] = {};
   double max() const {
@@ -133,6 +133,8 @@ struct BeatDbnFilter::Impl {
       for (std::size_t j = 0; j < n; ++j) alpha[m.offset[j] + std::size_t(head[j])] = fresh[j];
     }
     double total = 0.0, best = -1.0;
+    const std::size_t was_tempo = best_tempo;
+    const int was_pos = best_pos;
     for (std::size_t i = 0; i < n; ++i) {
       const int len = m.interval[i], after = m.after[i], before = m.before[i];
       const double w_off = off * prior[i] * scale_next, w_at = at * prior[i] * scale_next;
@@ -173,7 +175,8 @@ struct BeatDbnFilter::Impl {
         best_pos = p;
         break;
       }
-    if (!(total > 0.0) || !std::isfinite(total)) {  // underflow: start over
+    if (!(total > 0.0) || !std::isfinite(total)) {  // underflow (or a NaN activation): start over
+      best_tempo = was_tempo, best_pos = was_pos;  // and say what was said before
       std::fill(alpha.begin(), alpha.end(), 1.0 / double(alpha.size()));
       std::fill(head.begin(), head.end(), 0);
       scale_next = 1.0;
@@ -181,7 +184,9 @@ struct BeatDbnFilter::Impl {
     } else {
       int e = 0;
       std::frexp(total, &e);
-      scale_next = std::ldexp(1.0, -e);
+      // At most 2^1000: a subnormal total (an extreme tempo prior) must not
+      // make the scale infinite.
+      scale_next = std::ldexp(1.0, -std::max(e, -1000));
       double near = 0.0;
       const double t0 = m.interval[best_tempo];
       for (std::size_t i = 0; i < n; ++i)

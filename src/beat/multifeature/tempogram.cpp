@@ -9,15 +9,12 @@
 #include <mutex>
 #include <string>
 
+#include "../fftw_planner.hpp"
 #include "detail.hpp"
 #include "robodance/error.hpp"
 
 namespace robodance::beat::detail {
 namespace {
-std::mutex& fftw_planner_mutex() {  // FFTW's planner is not thread-safe
-  static std::mutex m;
-  return m;
-}
 
 // One FFT-based autocorrelation engine for windows of `n` frames.
 class Autocorrelation {

@@ -5,7 +5,8 @@
 #     `--method multifeature`, `--method paper` and `aubio beat`
 #     (per-style tables from score.py first, then the summary);
 #   - speed: wall and CPU time (best of 3) of each beat command on one 5-minute
-#     44.1 kHz stereo WAV built with sox from the corpus, decode included.
+#     44.1 kHz stereo WAV built with sox from the corpus, decode included;
+#     the committee also on one core (row committee@1cpu, taskset -c 0).
 #
 # Usage: bench/beat_accuracy.sh [CORPUS_DIR]
 # Environment (each command takes '{wav}' where the file goes):
@@ -73,6 +74,14 @@ for spec in "committee|$COMMITTEE_BEATS|$COMMITTEE_TEMPO" "learned|$LEARNED_BEAT
   time_cmd "$beats" >"$work/$name.time"
   echo
 done
+# The committee runs its members in threads when a core is free; its time on
+# one core (taskset: the command sees one CPU and stays serial) is the
+# "x real time on one core" figure. The same beats, so the same accuracy.
+if [[ " ${names[*]} " == *" committee "* ]] && command -v taskset >/dev/null; then
+  time_cmd "taskset -c 0 $COMMITTEE_BEATS" >"$work/committee@1cpu.time"
+  cp "$work/committee.json" "$work/committee@1cpu.json" 2>/dev/null || true
+  names+=("committee@1cpu")
+fi
 
 "$python" - "$work" "$long_s" "${names[@]}" <<'EOF'
 import json, math, sys

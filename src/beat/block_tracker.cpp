@@ -190,11 +190,8 @@ std::vector<Beats> track_blocks(audio::MonoStream& stream, std::span<BlockTracke
   if (const Seconds d = stream.info().duration_s(); d > 0.0)
     for (BlockTracker* t : trackers) t->expect(std::min(d, 3600.0));
   const auto shared = trackers.size() > 1 ? trackers.front()->spectrum() : std::nullopt;
-  const bool share = shared && std::all_of(trackers.begin(), trackers.end(), [&](const BlockTracker* t) {
-                       const auto c = t->spectrum();
-                       return c && c->sample_rate == shared->sample_rate && c->frame == shared->frame &&
-                              c->hop == shared->hop;
-                     });
+  const bool share = shared && std::all_of(trackers.begin(), trackers.end(),
+                                           [&](const BlockTracker* t) { return t->spectrum() == shared; });
   if (!share) {
     for (auto block = stream.next(); !block.empty(); block = stream.next())
       for (BlockTracker* t : trackers) t->push(block);

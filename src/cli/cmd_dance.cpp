@@ -102,9 +102,7 @@ learn::LearningResult run_learning(robot::Backend& backend, const robot::PoseSet
 
 void add_common(CLI::App* c, std::string& file, std::string& method, std::string& poses, std::string& backend) {
   c->add_option("FILE", file, "Music file")->required();
-  std::string names;
-  for (const std::string& n : beat::method_names()) names += (names.empty() ? "" : ", ") + n;
-  c->add_option("--method", method, "Beat method (" + names + ")")
+  c->add_option("--method", method, "Beat method")
       ->check(CLI::IsMember(beat::method_names()))
       ->capture_default_str();
   c->add_option("--poses", poses, "Pose file (default: the shipped 21 Baxter poses)");

@@ -16,6 +16,7 @@ struct StftConfig {
   int hop = 512;            ///< samples between frames
   double hop_s() const { return double(hop) / sample_rate; }
   int bins() const { return frame / 2 + 1; }
+  bool operator==(const StftConfig&) const = default;
 };
 
 /// Hann-windowed real FFT (FFTW, single precision) of the last `frame` samples.

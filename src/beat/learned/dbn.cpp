@@ -110,6 +110,11 @@ DbnModel::DbnModel(const BeatDbnConfig& cfg) {
     for (std::size_t j = 0; j < n; ++j)
       if (p[j] / sum > 1e-12) log_trans[i * n + j] = std::log(p[j] / sum);
   }
+  to_lo.assign(n, n);
+  to_hi.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j)
+      if (std::isfinite(log_trans[i * n + j])) to_lo[i] = std::min(to_lo[i], j), to_hi[i] = j + 1;
 }
 
 double DbnModel::bpm(std::size_t tempo, double frame_rate_hz) const { return 60.0 * frame_rate_hz / interval[tempo]; }
@@ -144,14 +149,6 @@ std::vector<double> decode_beats_dbn(std::span<const float> all, const BeatDbnCo
   std::vector<double> score(S, -std::log(double(S))), last(n), fresh(n);
   std::vector<int> head(n, 0);
   std::vector<std::uint8_t> back(T * n, 0);
-  // The tempi i can change to: those whose transition is possible (a
-  // contiguous run, the periods being sorted).
-  std::vector<std::size_t> to_lo(n), to_hi(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    to_lo[i] = n, to_hi[i] = 0;
-    for (std::size_t j = 0; j < n; ++j)
-      if (std::isfinite(m.log_trans[i * n + j])) to_lo[i] = std::min(to_lo[i], j), to_hi[i] = j + 1;
-  }
   std::vector<std::int64_t> arg(n);  // as wide as a double, so the select below vectorises
   const double lambda = cfg.observation_lambda;
   const bool heard = heard_tempo && !heard_tempo->empty() && cfg.tempo_head_weight > 0.0;
@@ -190,7 +187,7 @@ std::vector<double> decode_beats_dbn(std::span<const float> all, const BeatDbnCo
     std::fill(fresh.begin(), fresh.end(), -std::numeric_limits<double>::infinity());
     for (std::size_t j = 0; j < n; ++j) arg[j] = std::int64_t(j);
     for (std::size_t i = 0; i < n; ++i)
-      relax_from(std::int64_t(i), last[i], m.log_trans.data() + i * n, fresh.data(), arg.data(), to_lo[i], to_hi[i]);
+      relax_from(std::int64_t(i), last[i], m.log_trans.data() + i * n, fresh.data(), arg.data(), m.to_lo[i], m.to_hi[i]);
     for (std::size_t j = 0; j < n; ++j) back[t * n + j] = std::uint8_t(arg[j]);
     for (std::size_t j = 0; j < n; ++j) score[m.offset[j] + std::size_t(head[j])] = fresh[j];
     observe(t);

@@ -23,6 +23,9 @@ struct DbnModel {
   bool at_beat(std::size_t tempo, int p) const { return p < after[tempo] || p >= interval[tempo] - before[tempo]; }
   std::vector<double> prior;       // per-frame log tempo prior
   std::vector<double> log_trans;   // tempos x tempos, from-major
+  // The tempi each tempo i can change to, to_lo[i]..to_hi[i]-1: those whose
+  // transition is possible (a contiguous run, the periods being sorted).
+  std::vector<std::size_t> to_lo, to_hi;
   explicit DbnModel(const BeatDbnConfig& cfg);
   double bpm(std::size_t tempo, double frame_rate_hz) const;
 };

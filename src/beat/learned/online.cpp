@@ -66,14 +66,13 @@ struct BeatDbnFilter::Impl {
   // Each tempo's probabilities are a ring, as in the Viterbi decoder:
   // position p sits at slot (head + p) mod T_i, so a frame's step along the
   // beat is one index change per tempo instead of moving every state.
-  std::vector<double> alpha, last, fresh, prior, mass, peak;
+  std::vector<double> alpha, last, fresh, prior, mass;
   // The possible tempo changes only, row by row: row i holds the
-  // probabilities of moving to tempi to_lo[i]..to_hi[i]-1, from row_at[i]
-  // (all of it then stays in the first-level cache with alpha).
+  // probabilities of moving to tempi m.to_lo[i]..m.to_hi[i]-1, from
+  // row_at[i] (all of it then stays in the first-level cache with alpha).
   std::vector<double> band;
   std::vector<std::size_t> row_at;
   std::vector<int> head;
-  std::vector<std::size_t> to_lo, to_hi;  ///< the tempi a tempo can change to (a contiguous run)
   // alpha is kept at an unknown power of two times the posterior: scaling
   // by a power of two is exact, so the path of the numbers does not depend
   // on how the total was summed; only the confidence (a ratio) does.
@@ -95,19 +94,11 @@ struct BeatDbnFilter::Impl {
     last.resize(n);
     fresh.resize(n);
     mass.resize(n);
-    peak.resize(n);
     head.assign(n, 0);
-    std::vector<double> trans(n * n);
-    for (std::size_t k = 0; k < n * n; ++k) trans[k] = std::exp(m.log_trans[k]);
     for (double p : m.prior) prior.push_back(std::exp(p));
-    to_lo.assign(n, n);
-    to_hi.assign(n, 0);
-    for (std::size_t i = 0; i < n; ++i)
-      for (std::size_t j = 0; j < n; ++j)
-        if (trans[i * n + j] > 0.0) to_lo[i] = std::min(to_lo[i], j), to_hi[i] = j + 1;
     for (std::size_t i = 0; i < n; ++i) {
-      row_at.push_back(band.size() - to_lo[i]);
-      band.insert(band.end(), trans.begin() + long(i * n + to_lo[i]), trans.begin() + long(i * n + to_hi[i]));
+      row_at.push_back(band.size() - m.to_lo[i]);
+      for (std::size_t j = m.to_lo[i]; j < m.to_hi[i]; ++j) band.push_back(std::exp(m.log_trans[i * n + j]));
     }
   }
 
@@ -128,7 +119,7 @@ struct BeatDbnFilter::Impl {
         const double li = last[i];
         const double* __restrict row = band.data() + row_at[i];  // indexed by j
         double* __restrict f = fresh.data();
-        for (std::size_t j = to_lo[i]; j < to_hi[i]; ++j) f[j] += li * row[j];
+        for (std::size_t j = m.to_lo[i]; j < m.to_hi[i]; ++j) f[j] += li * row[j];
       }
       for (std::size_t j = 0; j < n; ++j) alpha[m.offset[j] + std::size_t(head[j])] = fresh[j];
     }
@@ -161,10 +152,10 @@ struct BeatDbnFilter::Impl {
         lanes.m[0] = lanes.m[0] < one ? one : lanes.m[0];
         lanes.t[0] += one;
       }
-      peak[i] = lanes.max();
+      const double peak = lanes.max();
       mass[i] = lanes.sum();
       total += mass[i];
-      if (peak[i] > best) best = peak[i], best_tempo = i;
+      if (peak > best) best = peak, best_tempo = i;
     }
     // The first position of the best tempo holding the maximum.
     const int len = m.interval[best_tempo];

@@ -143,7 +143,6 @@ class LearnedBlocks final : public BlockTracker {
   std::optional<StftConfig> spectrum() const override { return spec_.stft(); }
   void push_spectrum(std::span<const std::complex<float>> frame) override {
     samples_ += std::size_t(net_.features().hop);
-    if (m_.bands == 0) m_.bands = spec_.bands();
     const auto bands = spec_.push_spectrum(frame);
     m_.data.insert(m_.data.end(), bands.begin(), bands.end());
   }

@@ -14,21 +14,23 @@
 namespace robodance::beat {
 
 namespace {
-// Per bin: the magnitude, and the complex-domain deviation from the target
-// (the previous magnitude with the phase advanced linearly, m1 * u1^2 *
-// conj(u2) for the unit phasors u1, u2 of the two previous frames), kept
-// only where the energy rises (Dixon 2006: a decaying note is not a beat).
-// Updates the phasors and m1 for the next frame. On plain floats (std::abs
-// of a complex is hypotf, most of the time otherwise), restrict pointers and
-// no reduction, a free function: so that it vectorises (GCC left it scalar
-// as a member function's loop, and with the sum inside).
-void complex_domain_terms(int nbins, const float* __restrict xr, const float* __restrict xi, float* __restrict m1,
-                          float* __restrict a_re, float* __restrict a_im, float* __restrict b_re,
-                          float* __restrict b_im, float* __restrict mag, float* __restrict rise) {
+// Per bin (of magnitude mag, scaled parts xr, xi): the complex-domain
+// deviation from the target (the previous magnitude with the phase advanced
+// linearly, m1 * u1^2 * conj(u2) for the unit phasors u1, u2 of the two
+// previous frames), kept only where the energy rises (Dixon 2006: a decaying
+// note is not a beat). Updates the phasors and m1 for the next frame. On
+// plain floats (std::abs of a complex is hypotf, most of the time
+// otherwise), restrict pointers and no reduction, a free function: so that
+// it vectorises (GCC left it scalar as a member function's loop, and with
+// the sum inside).
+void complex_domain_terms(int nbins, const float* __restrict xr, const float* __restrict xi,
+                          const float* __restrict mag, float* __restrict m1, float* __restrict a_re,
+                          float* __restrict a_im, float* __restrict b_re, float* __restrict b_im,
+                          float* __restrict rise) {
   constexpr float tiny = 1e-12f;
   for (int k = 0; k < nbins; ++k) {
     const float re = xr[k], im = xi[k];
-    const float m = std::sqrt(re * re + im * im);
+    const float m = mag[k];
     const float ur = a_re[k], ui = a_im[k], vr = b_re[k], vi = b_im[k];
     const float ar = ur * ur - ui * ui, ai = 2.0f * ur * ui;
     const float tr = m1[k] * (ar * vr + ai * vi);
@@ -43,7 +45,6 @@ void complex_domain_terms(int nbins, const float* __restrict xr, const float* __
     a_re[k] = some ? re * inv : 1.0f;
     a_im[k] = some ? im * inv : 0.0f;
     m1[k] = m;
-    mag[k] = m;
   }
 }
 }  // namespace
@@ -97,10 +98,9 @@ struct MultifeatureOnset::Impl {
 
   void push_spectrum(std::span<const std::complex<float>> X) {
     const int nbins = int(X.size());
-    for (int k = 0; k < nbins; ++k)
-      x_re[std::size_t(k)] = X[std::size_t(k)].real() * mag_scale, x_im[std::size_t(k)] = X[std::size_t(k)].imag() * mag_scale;
-    complex_domain_terms(nbins, x_re.data(), x_im.data(), mag1.data(), u1_re.data(), u1_im.data(), u2_re.data(),
-                         u2_im.data(), magnitude.data(), rising.data());
+    detail::magnitudes(X, mag_scale, x_re.data(), x_im.data(), magnitude.data());
+    complex_domain_terms(nbins, x_re.data(), x_im.data(), magnitude.data(), mag1.data(), u1_re.data(), u1_im.data(),
+                         u2_re.data(), u2_im.data(), rising.data());
     // The sum keeps its order (a float sum reordered is another number).
     float cd = 0.0f;
     for (int k = 0; k < nbins; ++k) cd += rising[std::size_t(k)];

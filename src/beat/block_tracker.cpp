@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "robodance/audio/decoder.hpp"
+#include "robodance/audio/hop_cutter.hpp"
 #include "robodance/error.hpp"
 
 namespace robodance::beat {
@@ -25,21 +26,10 @@ namespace {
 template <class OnFrame>
 std::vector<float> frames_of(audio::MonoStream& stream, const StftConfig& cfg, OnFrame&& on_frame) {
   Stft stft(cfg);
-  const std::size_t hop = std::size_t(cfg.hop);
-  std::vector<float> pending;
-  pending.reserve(hop);
-  for (auto block = stream.next(); !block.empty(); block = stream.next()) {
-    std::span<const float> rest = block;
-    while (!rest.empty()) {
-      const std::size_t n = std::min(hop - pending.size(), rest.size());
-      pending.insert(pending.end(), rest.begin(), rest.begin() + long(n));
-      rest = rest.subspan(n);
-      if (pending.size() < hop) break;
-      on_frame(stft.push(pending));
-      pending.clear();
-    }
-  }
-  return pending;
+  audio::HopCutter cut(std::size_t(cfg.hop));
+  for (auto block = stream.next(); !block.empty(); block = stream.next())
+    cut.push(block, [&](std::span<const float> hop) { on_frame(stft.push(hop)); });
+  return {cut.pending().begin(), cut.pending().end()};
 }
 
 std::vector<Beats> finish_all(std::span<BlockTracker* const> trackers, std::span<const float> tail) {

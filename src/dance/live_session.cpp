@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "live_dancer_thread.hpp"
+#include "robodance/audio/hop_cutter.hpp"
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
 #include "robodance/util/check.hpp"
@@ -26,30 +27,28 @@ struct LiveSession::Impl {
   std::vector<LiveListener*> listeners;
   LiveDancer* dancer = nullptr;
   std::unique_ptr<LiveDancerThread> dancer_thread;  // set_dancer(.., true)
-  std::vector<float> hop;        // the hop being filled
-  std::size_t hop_fill = 0;
-  std::int64_t samples = 0;      // pushed
+  audio::HopCutter cut;          // the stream into the tracker's hops
   std::int64_t analyses_seen = 0;
   std::int64_t beats = 0;
   Seconds last_beat_s = -1e300;
   Bpm reported_bpm = 0.0;
   bool finished = false;
 
-  explicit Impl(LiveSessionConfig c) : cfg((c.validate(), c)) {
+  explicit Impl(LiveSessionConfig c)
+      : cfg((c.validate(), c)), cut(std::size_t(cfg.network ? cfg.network->features().hop : cfg.tracker.hop)) {
     if (cfg.network) {
       learned.emplace(cfg.network, cfg.learned);
       rate = learned->sample_rate();
-      hop.resize(std::size_t(learned->hop()));
     } else {
       davies.emplace(cfg.tracker);
       rate = cfg.tracker.sample_rate;
-      hop.resize(std::size_t(cfg.tracker.hop));
     }
   }
 
-  Seconds now_s() const { return double(samples) / rate; }
+  // During a hop's handling: the time at that hop's end.
+  Seconds now_s() const { return double(cut.samples_pushed()) / rate; }
 
-  std::span<const beat::TrackedBeat> push_hop() {
+  std::span<const beat::TrackedBeat> push_hop(std::span<const float> hop) {
     return davies ? davies->push_audio(hop) : learned->push_audio(hop);
   }
 
@@ -111,19 +110,7 @@ void LiveSession::set_dancer(LiveDancer* dancer, bool own_thread) {
 void LiveSession::push(std::span<const float> mono) {
   Impl& s = *impl_;
   if (s.finished) throw Error("live session", "push after finish");
-  const std::size_t hop = s.hop.size();
-  std::size_t at = 0;
-  while (at < mono.size()) {
-    const std::size_t n = std::min(hop - s.hop_fill, mono.size() - at);
-    std::copy_n(mono.data() + at, n, s.hop.data() + s.hop_fill);
-    s.hop_fill += n;
-    s.samples += std::int64_t(n);
-    at += n;
-    if (s.hop_fill == hop) {
-      s.hop_fill = 0;
-      s.handle(s.push_hop());
-    }
-  }
+  s.cut.push(mono, [&](std::span<const float> hop) { s.handle(s.push_hop(hop)); });
   if (s.dancer_thread) s.dancer_thread->drain(s.listeners);
 }
 

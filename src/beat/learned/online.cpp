@@ -8,6 +8,7 @@
 
 #include "dbn_model.hpp"
 #include "robodance/audio/decoder.hpp"
+#include "robodance/audio/hop_cutter.hpp"
 #include "robodance/beat/block_tracker.hpp"
 #include "robodance/error.hpp"
 #include "robodance/util/check.hpp"
@@ -335,16 +336,13 @@ namespace {
 class CausalBlocks final : public BlockTracker {
  public:
   CausalBlocks(std::shared_ptr<const BeatNetwork> net, const LearnedTrackerConfig& cfg)
-      : tracker_(std::move(net), cfg), hop_(std::size_t(tracker_.hop())) {}
+      : tracker_(std::move(net), cfg), hop_(std::size_t(tracker_.hop())), cut_(hop_) {}
   int sample_rate() const override { return tracker_.sample_rate(); }
   void push(std::span<const float> samples) override {
     samples_ += samples.size();
-    pending_.insert(pending_.end(), samples.begin(), samples.end());
-    std::size_t used = 0;
-    for (; used + hop_ <= pending_.size(); used += hop_)
-      for (const TrackedBeat& b : tracker_.push_audio(std::span<const float>(pending_).subspan(used, hop_)))
-        times_.push_back(b.time_s);
-    pending_.erase(pending_.begin(), pending_.begin() + long(used));
+    cut_.push(samples, [&](std::span<const float> hop) {
+      for (const TrackedBeat& b : tracker_.push_audio(hop)) times_.push_back(b.time_s);
+    });
   }
   std::optional<StftConfig> spectrum() const override { return tracker_.stft(); }
   void push_spectrum(std::span<const std::complex<float>> frame) override {
@@ -356,7 +354,7 @@ class CausalBlocks final : public BlockTracker {
  private:
   LearnedTracker tracker_;
   std::size_t hop_;
-  std::vector<float> pending_;  ///< less than a hop, kept for the next block
+  audio::HopCutter cut_;
   std::vector<Seconds> times_;
   std::size_t samples_ = 0;
 };

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "../log_filterbank.hpp"
+#include "robodance/audio/hop_cutter.hpp"
 #include "robodance/beat/learned.hpp"
 #include "robodance/beat/stft.hpp"
 #include "../checks.hpp"
@@ -33,7 +34,7 @@ struct LogSpectrogram::Impl {
   detail::LogFilterbank bank;
   float mag_scale;  // |X| * mag_scale = amplitude of a sine at that bin (Hann)
   std::vector<float> magnitude, x_re, x_im, sum, out;
-  std::vector<float> pending;  // push_samples' part of a hop
+  audio::HopCutter cut;  // push_samples' hops
 
   explicit Impl(const SpectrogramConfig& c)
       : cfg((c.validate(), c)),
@@ -44,7 +45,8 @@ struct LogSpectrogram::Impl {
         x_re(magnitude.size()),
         x_im(magnitude.size()),
         sum(std::size_t(bank.bands)),
-        out(std::size_t(bank.bands)) {}
+        out(std::size_t(bank.bands)),
+        cut(std::size_t(c.hop)) {}
 
   std::span<const float> push(std::span<const float> hop) { return push_spectrum(stft.push(hop)); }
 
@@ -76,25 +78,13 @@ std::span<const float> LogSpectrogram::push_spectrum(std::span<const std::comple
 StftConfig LogSpectrogram::stft() const { return impl_->stft.config(); }
 
 void LogSpectrogram::push_samples(std::span<const float> samples, FeatureMatrix& out) {
-  const std::size_t hop = std::size_t(impl_->cfg.hop);
   if (out.bands == 0) out.bands = bands();
   util::check_size("spectrogram", "push_samples' feature matrix needs", std::size_t(bands()), std::size_t(out.bands),
                    "bands");
-  auto append = [&](std::span<const float> h) {
+  impl_->cut.push(samples, [&](std::span<const float> h) {
     const auto f = impl_->push(h);
     out.data.insert(out.data.end(), f.begin(), f.end());
-  };
-  std::vector<float>& pending = impl_->pending;
-  std::size_t used = 0;
-  if (!pending.empty()) {
-    used = std::min(hop - pending.size(), samples.size());
-    pending.insert(pending.end(), samples.begin(), samples.begin() + long(used));
-    if (pending.size() < hop) return;
-    append(pending);
-    pending.clear();
-  }
-  for (; used + hop <= samples.size(); used += hop) append(samples.subspan(used, hop));
-  pending.insert(pending.end(), samples.begin() + long(used), samples.end());
+  });
 }
 
 FeatureMatrix log_spectrogram(std::span<const float> samples, const SpectrogramConfig& cfg) {

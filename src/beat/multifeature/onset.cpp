@@ -6,6 +6,7 @@
 #include <complex>
 
 #include "../log_filterbank.hpp"
+#include "robodance/audio/hop_cutter.hpp"
 #include "robodance/beat/multifeature.hpp"
 #include "robodance/beat/stft.hpp"
 #include "robodance/error.hpp"
@@ -64,15 +65,15 @@ struct MultifeatureOnset::Impl {
   std::vector<float> magnitude;              // scratch: |X| of this frame
   std::vector<float> rising;                 // scratch: each bin's complex-domain term
   std::vector<float> x_re, x_im;             // scratch: this frame's bins, scaled
-  std::vector<float> pending;      // samples short of a hop (push_samples)
-  std::size_t pending_n = 0;
+  audio::HopCutter cut;            // push_samples' hops
   long frames_seen = 0;
   OnsetFeatures out;
 
   explicit Impl(const MultifeatureConfig& c)
       : cfg((c.validate(), c)),
         stft(c.stft()),
-        bank(c.sample_rate, c.frame, c.min_freq_hz, c.max_freq_hz, c.bands_per_octave) {
+        bank(c.sample_rate, c.frame, c.min_freq_hz, c.max_freq_hz, c.bands_per_octave),
+        cut(std::size_t(c.hop)) {
     mag_scale = 4.0f / float(cfg.frame);
     for (int b = 0; b < bank.bands; ++b) {
       const double f = bank.band_low_hz[b];
@@ -91,7 +92,6 @@ struct MultifeatureOnset::Impl {
     u2_re.assign(nb, 1.0f);
     u1_im.assign(nb, 0.0f);
     u2_im.assign(nb, 0.0f);
-    pending.assign(cfg.hop, 0.0f);
   }
 
   void push(std::span<const float> hop) { push_spectrum(stft.push(hop)); }
@@ -147,23 +147,7 @@ void MultifeatureOnset::push_spectrum(std::span<const std::complex<float>> frame
 }
 
 void MultifeatureOnset::push_samples(std::span<const float> samples) {
-  Impl& s = *impl_;
-  const std::size_t hop = std::size_t(s.cfg.hop);
-  while (!samples.empty()) {
-    if (s.pending_n == 0 && samples.size() >= hop) {
-      s.push(samples.first(hop));
-      samples = samples.subspan(hop);
-      continue;
-    }
-    const std::size_t n = std::min(hop - s.pending_n, samples.size());
-    std::copy_n(samples.begin(), n, s.pending.begin() + long(s.pending_n));
-    s.pending_n += n;
-    samples = samples.subspan(n);
-    if (s.pending_n == hop) {
-      s.push(s.pending);
-      s.pending_n = 0;
-    }
-  }
+  impl_->cut.push(samples, [&](std::span<const float> hop) { impl_->push(hop); });
 }
 
 void MultifeatureOnset::reserve(std::size_t frames) {

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "robodance/audio/decoder.hpp"
+#include "robodance/audio/hop_cutter.hpp"
 #include "robodance/beat/block_tracker.hpp"
 #include "robodance/error.hpp"
 
@@ -15,29 +16,19 @@ namespace {
 // collects what it predicts.
 class PaperRun final : public BlockTracker {
  public:
-  explicit PaperRun(const PaperConfig& cfg) : tracker_(cfg.tracker), hop_(cfg.tracker.hop, 0.0f) {}
+  explicit PaperRun(const PaperConfig& cfg) : tracker_(cfg.tracker), cut_(std::size_t(cfg.tracker.hop)) {}
   int sample_rate() const override { return tracker_.config().sample_rate; }
 
   void push(std::span<const float> samples) override {
-    total_samples_ += static_cast<std::int64_t>(samples.size());
-    while (!samples.empty()) {
-      const std::size_t take = std::min(samples.size(), hop_.size() - fill_);
-      std::copy_n(samples.begin(), take, hop_.begin() + fill_);
-      fill_ += take;
-      samples = samples.subspan(take);
-      if (fill_ == hop_.size()) push_hop();
-    }
+    cut_.push(samples, [&](std::span<const float> hop) { push_hop(hop); });
   }
 
   Beats finish() override {
-    if (fill_ > 0) {  // the tail: zero-padded to a full hop
-      std::fill(hop_.begin() + fill_, hop_.end(), 0.0f);
-      push_hop();
-    }
+    if (const auto tail = cut_.take_zero_padded(); !tail.empty()) push_hop(tail);  // the paper pads its last hop
     collect(tracker_.finish());
     const DaviesConfig& cfg = tracker_.config();
     Beats b;
-    b.duration_s = double(total_samples_) / cfg.sample_rate;
+    b.duration_s = double(cut_.samples_pushed()) / cfg.sample_rate;
     b.silent = !any_onset_;
     for (Seconds t : times_)
       if (t >= 0.0 && t < b.duration_s) b.times_s.push_back(t);
@@ -59,9 +50,8 @@ class PaperRun final : public BlockTracker {
   }
 
  private:
-  void push_hop() {
-    fill_ = 0;
-    collect(tracker_.push_audio(hop_));
+  void push_hop(std::span<const float> hop) {
+    collect(tracker_.push_audio(hop));
     any_onset_ = any_onset_ || tracker_.last_onset_value() > 0.0f;
   }
   void collect(std::span<const TrackedBeat> beats) {
@@ -75,9 +65,7 @@ class PaperRun final : public BlockTracker {
   }
 
   DaviesTracker tracker_;
-  std::vector<float> hop_;
-  std::size_t fill_ = 0;
-  std::int64_t total_samples_ = 0;
+  audio::HopCutter cut_;
   std::int64_t seen_analyses_ = 0;
   bool any_onset_ = false;
   int last_meter_ = 0;

@@ -13,6 +13,7 @@
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
 #include "robodance/util/atomic_file.hpp"
+#include "robodance/util/read_file.hpp"
 #include "robodance/util/warning.hpp"
 #ifdef ROBODANCE_HAVE_MUJOCO
 #include "robodance/render/video.hpp"
@@ -136,10 +137,8 @@ void render_sheet(const robot::PoseSet& poses, const std::string& png_path, cons
 
 // A session log (robodance live --log) starts with its {"session": ...} line;
 // a choreography is one JSON object of another shape.
-bool is_session_log(const std::string& path) {
-  std::ifstream in(path);
-  std::string first;
-  std::getline(in, first);
+bool is_session_log(const std::string& text) {
+  const std::string first = text.substr(0, text.find('\n'));
   const std::string key = "\"session\"";
   const auto at = first.find_first_not_of(" \t{");
   return at != std::string::npos && first.compare(at, key.size(), key) == 0;
@@ -162,8 +161,10 @@ void register_render_command(CLI::App& app) {
   r->callback([] {
     check_outputs({json, audio}, {o.video, o.poster});
     check_video_outputs(o);
-    if (is_session_log(json)) {
-      const dance::LiveLog log = dance::read_live_log(json);
+    // Read once: a pipe's bytes can be read only once.
+    const std::string text = util::read_file(json, "choreography or session log", dance::kMaxDanceFileBytes);
+    if (is_session_log(text)) {
+      const dance::LiveLog log = dance::parse_live_log(text, json);
       if (log.moves.empty()) throw Error(json, "the session has no moves to show (was it run with --dance?)");
 #ifdef ROBODANCE_HAVE_MUJOCO
       // The moves as the session's backend made them, drawn on the MuJoCo model.
@@ -175,7 +176,7 @@ void register_render_command(CLI::App& app) {
       return;
     }
     if (audio.empty()) throw Error(json, "a choreography is rendered with its music: give its audio file after it");
-    const dance::Choreography c = dance::read_choreography(json);
+    const dance::Choreography c = dance::parse_choreography(text, json);
 #ifdef ROBODANCE_HAVE_MUJOCO
     robot::MujocoBackend sim(robot::baxter());
     // A physics dance with its trace is shown as it was; anything else is

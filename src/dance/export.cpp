@@ -11,6 +11,7 @@
 #include "robodance/util/atomic_file.hpp"
 #include "robodance/util/check.hpp"
 #include "robodance/util/fixed.hpp"
+#include "robodance/util/read_file.hpp"
 
 namespace robodance::dance {
 namespace {
@@ -27,11 +28,7 @@ ojson reward_json(double r) {  // +2 stays "2", as in the paper
 }
 
 std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path, "cannot open the choreography file");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  return util::read_file(path, "choreography file", kMaxDanceFileBytes);
 }
 
 double get_number(const ojson& j, const char* key, const std::string& where) {

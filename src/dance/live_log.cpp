@@ -14,11 +14,13 @@
 #include <sstream>
 #include <nlohmann/json.hpp>
 
+#include "robodance/dance/choreography.hpp"
 #include "robodance/dance/clip.hpp"
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
 #include "robodance/learn/move.hpp"
 #include "robodance/util/fixed.hpp"
+#include "robodance/util/read_file.hpp"
 #include "robodance/util/warning.hpp"
 
 namespace robodance::dance {
@@ -319,12 +321,7 @@ void LiveLogWriter::on_warning(Seconds at_s, const std::string& message) { line(
 void LiveLogWriter::on_end(Seconds at_s) { line(json_end(at_s, beats_, moves_)); }
 
 LiveLog read_live_log(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path, "cannot open the session log");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw Error(path, "read error");
-  return parse_live_log(text.str(), path);
+  return parse_live_log(util::read_file(path, "session log", kMaxDanceFileBytes), path);
 }
 
 LiveLog parse_live_log(const std::string& content, const std::string& path) {

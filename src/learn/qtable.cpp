@@ -13,6 +13,7 @@
 #include "robodance/util/atomic_file.hpp"
 #include "robodance/util/check.hpp"
 #include "robodance/util/fixed.hpp"
+#include "robodance/util/read_file.hpp"
 
 namespace robodance::learn {
 namespace {
@@ -23,14 +24,8 @@ constexpr const char* kFormat = "robodance-qtable";
 constexpr int kVersion = 1;
 
 std::string read_file(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw Error(path, "is a directory, not a Q table file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path, "cannot open the Q table file");
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (in.bad()) throw Error(path, "read error");
-  return s.str();
+  constexpr std::size_t kMaxBytes = std::size_t(64) << 20;  // the JSON of 1000 poses' table takes about 20 MB
+  return util::read_file(path, "Q table file", kMaxBytes);
 }
 
 void check_names(const std::vector<std::string>& names, const std::string& what) {

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "robodance/error.hpp"
+#include "robodance/util/read_file.hpp"
 #include "robodance/util/atomic_file.hpp"
 #include "robodance/util/check.hpp"
 #include "robodance/util/fixed.hpp"
@@ -126,10 +127,8 @@ std::string shown(const std::string& s) {
 }  // namespace
 
 PoseSet load_poses(const std::string& path, const Model& model, const CollisionConfig& cfg) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw Error(path, "is a directory, not a pose file");
-  std::ifstream in(path);
-  if (!in) throw Error(path, "cannot open the pose file");
+  constexpr std::size_t kMaxBytes = std::size_t(16) << 20;  // 1000 poses take about 200 KB
+  std::istringstream in(util::read_file(path, "pose file", kMaxBytes));
   return read_poses(in, path, model, cfg);
 }
 

@@ -12,6 +12,7 @@
 
 #include "robodance/error.hpp"
 #include "robodance/robot/model.hpp"
+#include "robodance/util/read_file.hpp"
 #include "robodance/util/warning.hpp"
 
 namespace robodance::robot {
@@ -272,11 +273,8 @@ void add_visuals(const urdf::ModelInterface& urdf, const UrdfArms& cfg, const st
 }  // namespace
 
 Model load_urdf(const std::string& path, const UrdfArms& arms) {
-  std::ifstream in(path);
-  if (!in) throw Error(path, "cannot open the URDF file");
-  std::stringstream xml;
-  xml << in.rdbuf();
-  return parse_urdf(xml.str(), path, arms);
+  constexpr std::size_t kMaxBytes = std::size_t(16) << 20;  // Baxter's is 100 KB
+  return parse_urdf(util::read_file(path, "URDF file", kMaxBytes), path, arms);
 }
 
 Model parse_urdf(const std::string& xml, const std::string& path, const UrdfArms& arms) {

@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "robodance/error.hpp"
+#include "robodance/util/read_file.hpp"
 #include "robodance/util/warning.hpp"
 #include "robodance/robot_mujoco/mujoco_model.hpp"
 #include "robot_groups.hpp"
@@ -88,11 +89,8 @@ MjModelPtr load_file(const std::string& path, const std::string& what) {
 }
 
 std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path.string(), "cannot read the URDF");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  constexpr std::size_t kMaxBytes = std::size_t(16) << 20;  // Baxter's is 100 KB
+  return util::read_file(path.string(), "URDF file", kMaxBytes);
 }
 
 // The folder a package://NAME/ path means: the nearest ancestor of the URDF

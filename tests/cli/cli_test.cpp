@@ -1,5 +1,6 @@
 // End-to-end tests of the robodance command: music in, beats and a dance out,
 // and every kind of bad input answered with one line and a non-zero status.
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
 #include <unistd.h>
@@ -197,6 +198,49 @@ TEST_F(Cli, OutputsThatAreNotRegularFilesAreWrittenInPlace) {
   EXPECT_NE(r.err.find(full + ": write failed (No space left on device)"), std::string::npos) << r.err;
   EXPECT_EQ(count_lines(r.err), 1) << r.err;
   EXPECT_TRUE(std::filesystem::is_character_file(full));
+}
+
+// Inputs that are pipes or devices. A text input is read once (a pipe gives
+// its bytes once: render used to open its file twice and wait for ever on a
+// named pipe), and an endless device given as one is an error at a cap, not
+// a read that never ends. The nodes are made in a temp folder.
+TEST_F(Cli, InputsThatArePipesOrDevicesAreReadOnceAndBounded) {
+  TempDir d;
+  const std::string log = d.file("session.jsonl"), fifo = d.file("fifo");
+  auto r = run_command(kCli + " live --input " + q(wav_) + " --speed 0 --method paper --log " + q(log));
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::string text;
+  {
+    std::ifstream in(log);
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::thread writer([&] { std::ofstream(fifo) << text; });
+  // The session ran without --dance: read whole from the pipe, it has no moves.
+  r = run_command("timeout 60 " + kCli + " render " + q(fifo) + " -o " + q(d.file("x.mp4")));
+  // Had render never opened the pipe, this lets the writer's open return; the
+  // log fits the pipe's buffer, so its write never waits for a reader.
+  ASSERT_LT(text.size(), 65536u);
+  const int unblock = ::open(fifo.c_str(), O_RDONLY | O_NONBLOCK);
+  writer.join();
+  if (unblock >= 0) ::close(unblock);
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_EQ(r.err, "robodance: " + fifo + ": the session has no moves to show (was it run with --dance?)\n");
+  if (::geteuid() != 0) GTEST_SKIP() << "mknod needs root";
+  const std::string zero = d.file("zero");
+  ASSERT_EQ(::mknod(zero.c_str(), S_IFCHR | 0666, makedev(1, 5)), 0);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {" poses " + q(zero), "more than 16 MiB: not a pose file"},
+      {" learn " + q(wav_) + " --moves 100 --poses " + q(zero) + " -o " + q(d.file("q.json")),
+       "more than 16 MiB: not a pose file"},
+      {" dance " + q(wav_) + " --q " + q(zero) + " -o " + q(d.file("d.json")), "more than 64 MiB: not a Q table file"},
+      {" render " + q(zero) + " -o " + q(d.file("x.mp4")), "more than 256 MiB: not a choreography or session log"}};
+  for (const auto& [args, problem] : cases) {
+    r = run_command("timeout 60 " + kCli + args);
+    EXPECT_EQ(r.status, 1) << args << "\n" << r.err;
+    EXPECT_EQ(r.err, "robodance: " + zero + ": " + problem + "\n") << args;
+  }
+  EXPECT_TRUE(std::filesystem::is_character_file(zero));
 }
 
 // An output folder that does not exist is found before the work starts (a

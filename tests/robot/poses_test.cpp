@@ -262,7 +262,7 @@ TEST(PoseFile, MissingFile) {
         try {
           load_poses("/nonexistent/poses.txt", baxter());
         } catch (const Error& e) {
-          EXPECT_STREQ(e.what(), "/nonexistent/poses.txt: cannot open the pose file");
+          EXPECT_STREQ(e.what(), "/nonexistent/poses.txt: cannot open the pose file (No such file or directory)");
           throw;
         }
       },

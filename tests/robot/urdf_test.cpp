@@ -122,7 +122,7 @@ TEST(LoadUrdf, MalformedUrdfNamesTheFile) {
   text.replace(text.find(from), from.size(), "");
   const std::string no_velocity = write(dir, text, "no_velocity.urdf");
   EXPECT_EQ(error_of(no_velocity, kTinyArms), no_velocity + ": not a valid URDF (urdfdom: joint limit: no velocity)");
-  EXPECT_EQ(error_of(dir.file("absent.urdf"), kTinyArms), dir.file("absent.urdf") + ": cannot open the URDF file");
+  EXPECT_EQ(error_of(dir.file("absent.urdf"), kTinyArms), dir.file("absent.urdf") + ": cannot open the URDF file (No such file or directory)");
 }
 
 TEST(LoadUrdf, UnknownOrUnrelatedLinks) {

@@ -25,6 +25,7 @@
 /// arms are), the next one in the policy's order is taken; when it refuses
 /// all, the arms hold for that move (reward -1, DanceMove::held).
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -72,6 +73,9 @@ inline constexpr Bpm kMaxTempo_bpm = 1000.0;
 /// angles are held to where the robot's model (and its tighter limits) is
 /// not known yet; render checks them against the model's own limits.
 inline constexpr Radians kMaxJointAngle_rad = 2.0 * 3.14159265358979323846;
+/// The largest dance file read: a day of live session at 240 BPM (a beat
+/// line each beat, a move line each four) takes about 60 MB.
+inline constexpr std::size_t kMaxDanceFileBytes = std::size_t(256) << 20;
 
 /// Whether a move of a dance file left the arms on its "to" pose, so that
 /// the next move, which starts from the pose nearest the arms (choreograph(),

@@ -36,6 +36,7 @@
 
 #include "network_weights.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/read_file.hpp"
 
 namespace robodance::beat {
 namespace {
@@ -295,11 +296,9 @@ struct NetworkLoader {
 };
 
 std::shared_ptr<const BeatNetwork> BeatNetwork::load(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw Error(path, "cannot open the beat network file");
-  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  if (f.bad()) throw Error(path, "cannot read the beat network file");
-  return NetworkLoader::from_bytes(path, bytes.data(), bytes.size());
+  constexpr std::size_t kMaxBytes = std::size_t(64) << 20;  // the shipped ensemble is under 2 MB
+  const std::string bytes = util::read_file(path, "beat network file", kMaxBytes);
+  return NetworkLoader::from_bytes(path, reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size());
 }
 
 std::shared_ptr<const BeatNetwork> BeatNetwork::load_bytes(const std::string& name,

@@ -159,6 +159,7 @@ void register_beat_commands(CLI::App& app) {
   p->add_option("--method", plot_method, "Beat method")->check(CLI::IsMember(beat::method_names()));
   p->callback([] {
     check_outputs({plot_file}, {plot_out});
+    check_read_twice(plot_file, "plot reads the music twice (its beats, then its waveform)");
     beat::AnalyseConfig cfg;
     cfg.method = beat::parse_method(plot_method);
     cfg.parallel = cores_to_spare(1);

@@ -13,6 +13,7 @@
 #include <mutex>
 #include <thread>
 
+#include "robodance/error.hpp"
 #include "robodance/util/atomic_file.hpp"
 
 namespace robodance::cli {
@@ -53,6 +54,13 @@ void check_outputs(const std::vector<std::string>& inputs, const std::vector<std
     if (!out.empty() && out != "-") util::check_writable(out);
   util::check_distinct(std::vector<std::filesystem::path>(inputs.begin(), inputs.end()),
                        std::vector<std::filesystem::path>(outputs.begin(), outputs.end()));
+}
+
+void check_read_twice(const std::string& music, const std::string& why) {
+  std::error_code ec;
+  if (music.empty() || std::filesystem::is_regular_file(music, ec)) return;
+  if (!std::filesystem::exists(music, ec)) return;  // the decoder says so, as for every command
+  throw Error(music, "not a regular file (a pipe?): " + why + ", and a pipe can be read once; save it to a file");
 }
 
 void emit(const std::string& path, const std::string& content) {

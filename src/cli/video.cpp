@@ -161,6 +161,7 @@ void register_render_command(CLI::App& app) {
   r->callback([] {
     check_outputs({json, audio}, {o.video, o.poster});
     check_video_outputs(o);
+    check_read_twice(audio, "render reads the music twice (its waveform, then the video's sound)");
     // Read once: a pipe's bytes can be read only once.
     const std::string text = util::read_file(json, "choreography or session log", dance::kMaxDanceFileBytes);
     if (is_session_log(text)) {

@@ -226,6 +226,17 @@ TEST_F(Cli, InputsThatArePipesOrDevicesAreReadOnceAndBounded) {
   if (unblock >= 0) ::close(unblock);
   EXPECT_EQ(r.status, 1) << r.err;
   EXPECT_EQ(r.err, "robodance: " + fifo + ": the session has no moves to show (was it run with --dance?)\n");
+  // The commands that read their music twice refuse a pipe before any work
+  // (dance --video used to learn, dance, then fail to find the music).
+  for (const std::string& args : {" plot " + q(fifo) + " -o " + q(d.file("p.png")),
+                                  " dance " + q(fifo) + " --video " + q(d.file("v.mp4")) + " -o " + q(d.file("d.json")),
+                                  " render " + q(log) + " " + q(fifo) + " -o " + q(d.file("v.mp4"))}) {
+    r = run_command("timeout 60 " + kCli + args);
+    EXPECT_EQ(r.status, 1) << args << "\n" << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("robodance: " + fifo + ": not a regular file (a pipe?): "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("reads the music"), std::string::npos) << r.err;
+  }
   if (::geteuid() != 0) GTEST_SKIP() << "mknod needs root";
   const std::string zero = d.file("zero");
   ASSERT_EQ(::mknod(zero.c_str(), S_IFCHR | 0666, makedev(1, 5)), 0);

@@ -89,7 +89,7 @@ std::vector<std::optional<beat::Beats>> analyse_all(const BeatOptions& o, int& f
   within.finish();
   for (std::size_t i = 0; i < results.size(); ++i)
     if (results[i] && results[i]->silent)
-      std::cerr << "robodance: " << o.files[i] << ": digital silence or no onsets: no beats\n";
+      std::cerr << "robodance: " << o.files[i] << ": silence or a steady sound (no onsets to follow): no beats\n";
   return results;
 }
 

@@ -81,9 +81,7 @@ struct LiveSession::Impl {
       a.time_s = now_s();
       a.bpm = learned->bpm();
       a.meter = 4;
-      a.state = now_s() >= cfg.learned.warmup_s && learned->confidence() >= cfg.learned.min_confidence
-                    ? beat::TrackerState::context
-                    : beat::TrackerState::general;
+      a.state = learned->following() ? beat::TrackerState::context : beat::TrackerState::general;
     }
     if (a.state != beat::TrackerState::context || !(a.bpm > 0.0)) return;
     if (reported_bpm > 0.0 && std::abs(a.bpm - reported_bpm) <= cfg.tempo_change_ratio * reported_bpm) return;

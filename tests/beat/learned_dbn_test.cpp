@@ -399,6 +399,40 @@ TEST(Bars, AnyTrackersBeatsGetTheNetworksBars) {
   EXPECT_EQ(none.downbeats_s, few.downbeats_s);
 }
 
+// A beat needs onsets to follow: three peaks, or an activation that rises
+// once and stays (a steady sound), give none; with min_onsets 3 the three
+// peaks are beats. The fields are checked.
+TEST(Learned, TooFewOnsetsGiveNoBeats) {
+  Activations a;
+  const std::size_t T = 2000;
+  a.beat = activation({300.0, 350.0, 400.0}, T, 0.02f, 0.9f);
+  const Beats three = beats_from_activations(a, 20.0);
+  EXPECT_TRUE(three.silent);
+  EXPECT_TRUE(three.times_s.empty());
+  LearnedConfig cfg;
+  cfg.min_onsets = 3;
+  const Beats kept = beats_from_activations(a, 20.0, cfg);
+  EXPECT_FALSE(kept.silent);
+  EXPECT_GE(kept.times_s.size(), 3u);
+  Activations steady = a;
+  std::fill(steady.beat.begin() + 100, steady.beat.end(), 0.6f);  // rises once, at frame 100
+  EXPECT_TRUE(beats_from_activations(steady, 20.0).silent);
+  Activations many = a;
+  many.beat = activation(grid(300.0, 50.0, 500), T, 0.02f, 0.9f);  // four peaks
+  EXPECT_FALSE(beats_from_activations(many, 20.0).silent);
+  LearnedConfig bad;
+  bad.min_onsets = 0;
+  try {
+    beats_from_activations(a, 20.0, bad);
+    ADD_FAILURE() << "min_onsets 0 accepted";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "learned: min_onsets must be in 1..1000, got 0");
+  }
+  bad = {};
+  bad.onset_activation = 1.0;
+  EXPECT_THROW(beats_from_activations(a, 20.0, bad), Error);
+}
+
 TEST(Learned, ActivationsBecomeBeatsBpmAndBars) {
   Activations a;
   a.frame_rate_hz = 100.0;

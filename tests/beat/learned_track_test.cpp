@@ -161,6 +161,44 @@ TEST(LearnedTracker, AnnouncesNoBeatsOnSilence) {
   EXPECT_TRUE(b.silent);
 }
 
+std::vector<float> steady_tone(double seconds) {
+  std::vector<float> x(std::size_t(seconds * 44100));
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = float(0.3 * std::sin(2 * M_PI * 440.0 * double(i) / 44100.0));
+  return x;
+}
+
+// A steady tone is heard, but has no beat: offline no beats, and live no
+// beat announced and no beat followed (before the onset rule `live` danced
+// to a tone, confidence 0.65) -- until drums start on top of it.
+TEST(LearnedTracker, ASteadyToneHasNoBeatUntilDrumsStart) {
+  EXPECT_TRUE(track_learned(steady_tone(20.0), *BeatNetwork::load_default()).silent);
+  const auto net = BeatNetwork::load_default_causal();
+  std::vector<float> x = steady_tone(35.0);
+  const auto drums = test::drum_pattern(120.0, 15.0);
+  for (std::size_t i = 0; i < drums.size(); ++i) x[std::size_t(20 * 44100) + i] += drums[i];
+  LearnedTracker tracker(net);
+  const std::size_t hop = std::size_t(tracker.hop());
+  std::vector<double> times;
+  for (std::size_t i = 0; i + hop <= x.size(); i += hop) {
+    for (const TrackedBeat& b : tracker.push_audio(std::span<const float>(x).subspan(i, hop))) times.push_back(b.time_s);
+    if (i + hop <= std::size_t(20 * 44100)) {
+      ASSERT_FALSE(tracker.following()) << "following a tone at " << double(i) / 44100.0;
+    }
+  }
+  EXPECT_TRUE(tracker.following());
+  ASSERT_FALSE(times.empty());
+  EXPECT_GT(times.front(), 20.0) << "a beat announced in the tone";
+  std::vector<double> ref, est;
+  for (double t : test::beat_grid(120.0, 35.0, 20.0))
+    if (t > 24.0) ref.push_back(t);
+  for (double t : times)
+    if (t > 24.0) est.push_back(t);
+  EXPECT_GE(test::beat_f_measure(ref, est), 0.9);
+  LearnedTrackerConfig bad;
+  bad.onset_window_s = 0.0;
+  EXPECT_THROW(bad.validate(), Error);
+}
+
 TEST(LearnedTracker, StopsWhenTheMusicStopsAndPicksItUpAgain) {
   const auto net = BeatNetwork::load_default_causal();
   const LearnedTrackerConfig cfg;

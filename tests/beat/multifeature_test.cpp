@@ -9,6 +9,7 @@
 #include <random>
 
 #include "robodance/beat/multifeature.hpp"
+#include "robodance/error.hpp"
 #include "support/test_support.hpp"
 
 namespace robodance::beat {
@@ -182,6 +183,40 @@ TEST(MultifeatureConfig, NarrowTempoPathBandCannotFollowAStep) {
   narrow.tempo.path_band_octaves = 0.01;
   EXPECT_GT(spread({}), 1.2);
   EXPECT_LT(spread(narrow), 1.03);
+}
+
+std::vector<float> steady_chord(double seconds) {
+  std::vector<float> x(std::size_t(seconds * 44100));
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double t = double(i) / 44100.0;
+    x[i] = float(0.2 * (std::sin(2 * std::numbers::pi * 261.6 * t) + std::sin(2 * std::numbers::pi * 329.6 * t) + std::sin(2 * std::numbers::pi * 392.0 * t)));
+  }
+  return x;
+}
+
+// A steady chord has one onset, its start, and no beat: no beats (every
+// tracker gave some, at 124-150 BPM). Two clicks on it are still too few;
+// a click track on it is followed. min_onsets 1 is the old silence rule.
+TEST(Multifeature, ASteadySoundHasNoBeats) {
+  std::vector<float> x = steady_chord(20.0);
+  Beats b = track_multifeature(x);
+  EXPECT_TRUE(b.silent);
+  EXPECT_TRUE(b.times_s.empty());
+  MultifeatureConfig old;
+  old.track.min_onsets = 1;
+  EXPECT_FALSE(track_multifeature(x, old).silent);
+  const std::vector<float> clicks = test::click_track(120.0, 20.0);
+  std::vector<float> two = x;
+  for (double t : {6.0, 13.0})
+    for (std::size_t i = 0; i < 200; ++i) two[std::size_t(t * 44100) + i] += 0.8f * float(i % 2 ? 1 : -1);
+  EXPECT_TRUE(track_multifeature(two).silent);
+  for (std::size_t i = 0; i < x.size() && i < clicks.size(); ++i) x[i] = 0.5f * x[i] + clicks[i];
+  b = track_multifeature(x);
+  EXPECT_FALSE(b.silent);
+  EXPECT_GE(test::beat_f_measure(test::beat_grid(120.0, 20.0), b.times_s), 0.9);
+  MultifeatureConfig bad;
+  bad.track.min_onsets = 0;
+  EXPECT_THROW(bad.validate(), Error);
 }
 
 TEST(MultifeatureConfig, SilenceFluxDecidesWhatIsSilent) {

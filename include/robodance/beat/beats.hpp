@@ -41,7 +41,7 @@ struct Beats {
   int meter = 4;                     ///< beats per bar (3 or 4) where known
   std::vector<Seconds> downbeats_s;  ///< bar starts where known (may be empty)
   Seconds duration_s = 0.0;          ///< of the analysed audio
-  bool silent = false;               ///< no onsets at all: times_s is empty on purpose
+  bool silent = false;               ///< too few onsets to follow (silence, a steady tone): times_s is empty on purpose
   /// The committee method: the tracker whose beats these are ("learned",
   /// "learned causal", "multifeature"); empty for the other methods.
   std::string kept_tracker;

@@ -20,6 +20,7 @@
 #pragma once
 #include <complex>
 #include <cstddef>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -253,6 +254,11 @@ BarEstimate decode_bars(std::span<const float> downbeat_activation, std::span<co
 /// Leaves b as it is when the activations or the beats are too few for it.
 void add_bars(const Activations& act, Beats& b);
 
+/// The onsets of a beat activation: its peaks (above the frame before, not
+/// below the frame after) reaching `level`, counted up to `enough`.
+int activation_onsets(std::span<const float> beat_activation, double level,
+                      int enough = std::numeric_limits<int>::max());
+
 /// Everything the learned tracker uses.
 struct LearnedConfig {
   BeatDbnConfig dbn;
@@ -260,6 +266,13 @@ struct LearnedConfig {
   /// No band of any frame above this (log(1 + 1000 x) = 0.01: about -100 dB):
   /// digital silence, no beats, whatever the network's biases make of it.
   float silence_band = 0.01f;
+  /// Fewer onsets than min_onsets in the file, an onset being a peak of the
+  /// beat activation reaching onset_activation: no beat to follow, no beats.
+  /// A steady tone, chord or hum has one or two (its start); every song of
+  /// the development sets has at least 33 (README, "No beat in a steady sound").
+  int min_onsets = 4;
+  double onset_activation = 0.1;
+  void validate() const;  ///< throws Error("learned: <field> must be ..., got X")
 };
 
 /// From activations to Beats (times, BPM, tempo curve, meter, downbeats).
@@ -323,6 +336,14 @@ struct LearnedTrackerConfig {
   /// beat periods at the slowest tempo, so a quiet bar keeps the beat.
   Seconds quiet_s = 3.0;
   float silence_band = 0.01f;
+  /// No announcement until the last onset_window_s held min_onsets onsets
+  /// (peaks of the beat activation reaching onset_activation, seen a frame
+  /// late; LearnedConfig's rule over a window): a steady tone or hum is
+  /// heard, but has no beat. 30 s: in 10 s windows four held-out songs
+  /// have a quiet stretch with fewer.
+  int min_onsets = 4;
+  float onset_activation = 0.1f;
+  Seconds onset_window_s = 30.0;
   void validate() const;       ///< throws Error("learned tracker: <field> ...")
 };
 
@@ -352,6 +373,10 @@ class LearnedTracker {
 
   Bpm bpm() const;            ///< the filtered tempo (0 before any music)
   double confidence() const;  ///< of that tempo, 0..1
+  /// Whether it follows a beat now: past warmup_s, music heard in the last
+  /// quiet_s, min_onsets onsets in the last onset_window_s, the tempo sure
+  /// enough. Beats are announced only then.
+  bool following() const;
   std::int64_t frames() const;
   /// The latest activations (for plots and tests).
   float last_beat_activation() const;

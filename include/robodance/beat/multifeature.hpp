@@ -28,6 +28,7 @@
 /// \endcode
 #pragma once
 #include <cstddef>
+#include <limits>
 #include <memory>
 #include <span>
 #include <vector>
@@ -111,8 +112,12 @@ struct MultifeatureConfig {
     /// (plus one frame); the backpointer is one byte, so at most 0.5.
     double max_period_change = 0.08;
     int refine_frames = 2;      ///< a beat moves to the onset-function peak within +-this many frames
-    /// No frame's low+mid+high flux reaches this [log units]: silent (nothing above ~-60 dB).
+    /// Fewer than min_onsets peaks of the low+mid+high flux (the highest
+    /// frame within +-2) reaching silence_flux [log units]: no beat to
+    /// follow, no beats. Digital silence has none (nothing above ~-60 dB), a
+    /// steady tone one (its start).
     double silence_flux = 1.0;
+    int min_onsets = 4;
     int curve_intervals = 5;    ///< inter-beat intervals in each tempo-curve median (one late beat is no change)
   } track;
 
@@ -160,6 +165,10 @@ struct OnsetFeatures {
   std::vector<float> complex_domain;  ///< rectified complex-domain deviation (unnormalised)
   std::size_t frames() const { return low.size(); }
 };
+
+/// The onsets of the features: peaks of the low+mid+high flux (the highest
+/// frame within +-2) reaching `level` [log units], counted up to `enough`.
+int flux_onsets(const OnsetFeatures& f, double level, int enough = std::numeric_limits<int>::max());
 
 /// Streaming multi-feature onset detector: create once, push one hop at a time.
 class MultifeatureOnset {

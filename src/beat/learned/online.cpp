@@ -210,6 +210,9 @@ void LearnedTrackerConfig::validate() const {
   if (!(min_confidence >= 0.0 && min_confidence <= 1.0)) check.fail("min_confidence", "in 0..1", min_confidence);
   if (!(min_beat_gap > 0.0 && min_beat_gap < 1.0)) check.fail("min_beat_gap", "in (0, 1)", min_beat_gap);
   if (!(quiet_s > 0.0 && quiet_s <= 60.0)) check.fail("quiet_s", "in (0, 60] s", quiet_s);
+  if (!(min_onsets >= 1 && min_onsets <= 1000)) check.fail("min_onsets", "in 1..1000", min_onsets);
+  if (!(onset_activation >= 0.0f && onset_activation < 1.0f)) check.fail("onset_activation", "in [0, 1)", onset_activation);
+  if (!(onset_window_s > 0.0 && onset_window_s <= 600.0)) check.fail("onset_window_s", "in (0, 600] s", onset_window_s);
 }
 
 struct LearnedTracker::Impl {
@@ -222,7 +225,10 @@ struct LearnedTracker::Impl {
   std::int64_t samples = 0;
   Seconds last_announced = -1e300;
   Seconds last_heard = -1e300;  ///< the last frame whose activation reached dbn.threshold
-  float last_activation = 0.0f;
+  float last_activation = 0.0f, before_last = 0.0f;
+  bool following = false;
+  std::vector<Seconds> onsets;  ///< ring: the last min_onsets onsets' times
+  std::size_t next_onset = 0;
   std::vector<TrackedBeat> out;
 
   static LearnedTrackerConfig with_rate(LearnedTrackerConfig c, double fps) {
@@ -236,7 +242,8 @@ struct LearnedTracker::Impl {
         stream(net),
         filter((cfg.validate(), cfg.dbn)),
         fps(net->features().frame_rate_hz()),
-        offset_s(net->features().frame_offset_s()) {
+        offset_s(net->features().frame_offset_s()),
+        onsets(std::size_t(cfg.min_onsets), -1e300) {
     out.reserve(4);
   }
 
@@ -250,15 +257,22 @@ struct LearnedTracker::Impl {
     out.clear();
     samples += net->features().hop;
     const auto act = stream.push(frame);
+    // The last frame was a peak (the rule offline, a frame late).
+    if (last_activation >= cfg.onset_activation && last_activation > before_last && last_activation >= act.beat) {
+      onsets[next_onset] = double(samples - net->features().hop) / net->features().sample_rate;
+      next_onset = (next_onset + 1) % onsets.size();
+    }
+    before_last = last_activation;
     last_activation = act.beat;
     filter.push(act.beat);
     const std::int64_t t = filter.frames() - 1;
     const Seconds now = double(samples) / net->features().sample_rate;
     if (act.beat >= cfg.dbn.threshold && !frame.empty() && *std::max_element(frame.begin(), frame.end()) >= cfg.silence_band)
       last_heard = now;
-    if (now < cfg.warmup_s || now - last_heard > cfg.quiet_s || filter.confidence() < cfg.min_confidence ||
-        act.beat != act.beat)
-      return out;
+    // onsets[next_onset]: the oldest of the last min_onsets.
+    following = now >= cfg.warmup_s && now - last_heard <= cfg.quiet_s && now - onsets[next_onset] <= cfg.onset_window_s &&
+                filter.confidence() >= cfg.min_confidence && act.beat == act.beat;
+    if (!following) return out;
     const double next = double(t + filter.frames_to_next_beat());
     const Seconds when = next / fps + offset_s;
     const double period_s = filter.beat_period() / fps;
@@ -291,6 +305,7 @@ std::span<const TrackedBeat> LearnedTracker::finish() {
 }
 Bpm LearnedTracker::bpm() const { return impl_->filter.frames() ? impl_->filter.bpm() : 0.0; }
 double LearnedTracker::confidence() const { return impl_->filter.confidence(); }
+bool LearnedTracker::following() const { return impl_->following; }
 std::int64_t LearnedTracker::frames() const { return impl_->filter.frames(); }
 float LearnedTracker::last_beat_activation() const { return impl_->last_activation; }
 

@@ -79,11 +79,29 @@ void add_bars(const Activations& act, Beats& b) {
   for (std::size_t i : bars.downbeat_index) b.downbeats_s.push_back(b.times_s[i]);
 }
 
+int activation_onsets(std::span<const float> a, double level, int enough) {
+  // Peaks, not rises through the level: dense music keeps the activation
+  // above it between beats.
+  int onsets = 0;
+  const std::size_t n = a.size();
+  for (std::size_t t = 0; t < n && onsets < enough; ++t)
+    onsets += a[t] >= level && (t == 0 || a[t] > a[t - 1]) && (t + 1 == n || a[t] >= a[t + 1]);
+  return onsets;
+}
+
+void LearnedConfig::validate() const {
+  dbn.validate();
+  const util::Checks require{"learned"};
+  require(min_onsets >= 1 && min_onsets <= 1000, "min_onsets", "in 1..1000", min_onsets);
+  require(onset_activation >= 0.0 && onset_activation < 1.0, "onset_activation", "in [0, 1)", onset_activation);
+}
+
 Beats beats_from_activations(const Activations& act, Seconds duration_s, const LearnedConfig& cfg) {
+  cfg.validate();
   Beats out;
   out.duration_s = duration_s;
   const float peak = act.beat.empty() ? 0.0f : *std::max_element(act.beat.begin(), act.beat.end());
-  if (peak < cfg.silence_activation) {
+  if (peak < cfg.silence_activation || activation_onsets(act.beat, cfg.onset_activation, cfg.min_onsets) < cfg.min_onsets) {
     out.silent = true;
     return out;
   }

@@ -70,6 +70,7 @@ void MultifeatureConfig::validate() const {
   require(track.refine_frames >= 0 && track.refine_frames <= 50, "track.refine_frames", "in 0..50",
           track.refine_frames);
   require(non_negative(track.silence_flux), "track.silence_flux", "finite and >= 0", track.silence_flux);
+  require(track.min_onsets >= 1 && track.min_onsets <= 1000, "track.min_onsets", "in 1..1000", track.min_onsets);
   require(track.curve_intervals >= 2, "track.curve_intervals", ">= 2", track.curve_intervals);
 
   // level_stats divides by the counts of even and odd beats.

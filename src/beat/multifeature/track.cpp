@@ -7,16 +7,26 @@
 #include "detail.hpp"
 
 namespace robodance::beat {
+
+int flux_onsets(const OnsetFeatures& f, double level, int enough) {
+  // Peaks, not frames above: loud dense music and noise stay above throughout.
+  const long n = long(f.frames());
+  auto flux = [&](long t) { return f.low[std::size_t(t)] + f.mid[std::size_t(t)] + f.high[std::size_t(t)]; };
+  int onsets = 0;
+  for (long t = 0; t < n && onsets < enough; ++t) {
+    const float v = flux(t);
+    if (!(v >= level)) continue;
+    bool peak = true;
+    for (long u = std::max(0L, t - 2); u <= std::min(n - 1, t + 2) && peak; ++u)
+      peak = u == t || (u < t ? flux(u) < v : flux(u) <= v);
+    onsets += peak;
+  }
+  return onsets;
+}
+
 namespace {
 using detail::median;
 
-// No frame's summed flux reaches `threshold` (one log unit by default): nothing in the file rises
-// above roughly -60 dB, so there is no onset to follow.
-bool is_silent(const OnsetFeatures& f, double threshold) {
-  for (std::size_t t = 0; t < f.frames(); ++t)
-    if (f.low[t] + f.mid[t] + f.high[t] >= threshold) return false;
-  return true;
-}
 // Sub-frame beat position: the onset-function peak within +-radius frames,
 // refined by a parabola through it and its neighbours (a beat's timing is
 // finer than the 10 ms hop, and the tempo is measured from these).
@@ -38,7 +48,8 @@ Beats track_multifeature(const OnsetFeatures& f, Seconds duration_s, const Multi
   cfg.validate();
   Beats out;
   out.duration_s = duration_s;
-  if (is_silent(f, cfg.track.silence_flux)) {
+  // Silence has no onset above roughly -60 dB, a steady tone one, its start.
+  if (flux_onsets(f, cfg.track.silence_flux, cfg.track.min_onsets) < cfg.track.min_onsets) {
     out.silent = true;
     return out;
   }

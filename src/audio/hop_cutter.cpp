@@ -1,11 +1,11 @@
 #include "robodance/audio/hop_cutter.hpp"
 
-#include <stdexcept>
+#include "robodance/error.hpp"
 
 namespace robodance::audio {
 
 HopCutter::HopCutter(std::size_t hop) : buf_(hop, 0.0f) {
-  if (hop == 0) throw std::invalid_argument("HopCutter: a hop of 0 samples");
+  if (hop == 0) throw Error("hop cutter", "a hop must be at least 1 sample, got 0");
 }
 
 std::span<const float> HopCutter::take_zero_padded() {

@@ -199,8 +199,8 @@ void run_dance(const DanceOptions& o) {
   check_outputs({o.file, o.q_file, o.poses_file, o.robot.urdf},
                 {o.out, o.trajectory, o.save_q, o.video.video, o.video.poster});
   check_video_outputs(o.video);
-  if (!o.video.video.empty() || !o.video.poster.empty())
-    check_read_twice(o.file, "dance --video reads the music again for the video");
+  // (A poster only draws the music's waveform, and without it warns.)
+  if (!o.video.video.empty()) check_read_twice(o.file, "dance --video reads the music again for the video");
   if (o.play) check_read_twice(o.file, "dance --play reads the music again to play it");
   auto backend = make_backend(o.backend, make_model(o.robot));
   // Opened first: no sound card is a clear error before anything moves.

@@ -58,9 +58,10 @@ void check_outputs(const std::vector<std::string>& inputs, const std::vector<std
 
 void check_read_twice(const std::string& music, const std::string& why) {
   std::error_code ec;
-  if (music.empty() || std::filesystem::is_regular_file(music, ec)) return;
-  if (!std::filesystem::exists(music, ec)) return;  // the decoder says so, as for every command
-  throw Error(music, "not a regular file (a pipe?): " + why + ", and a pipe can be read once; save it to a file");
+  const auto st = std::filesystem::status(music, ec);  // follows links: <(...) is a link to a pipe
+  // Anything else (missing, a folder, a device) the decoder names, as for every command.
+  if (music.empty() || !(std::filesystem::is_fifo(st) || std::filesystem::is_socket(st))) return;
+  throw Error(music, "a pipe, not a file: " + why + ", and a pipe can be read once; save it to a file");
 }
 
 void emit(const std::string& path, const std::string& content) {

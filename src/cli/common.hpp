@@ -40,9 +40,10 @@ CLI::Validator real_range(double lo, double hi, bool lo_open = false);
 void check_outputs(const std::vector<std::string>& inputs, const std::vector<std::string>& outputs);
 
 /// Before any work starts, for a command that reads its music twice: throws
-/// Error(music, "not a regular file (a pipe?): <why>, ...") unless `music`
-/// is a file (or a link to one). A pipe's second read would find nothing
-/// and fail far from the cause (after learning, for `dance --video`).
+/// Error(music, "a pipe, not a file: <why>, ...") when `music` is a pipe or
+/// a socket (or a link to one, as `<(...)` is). A pipe's second read would
+/// find nothing and fail far from the cause (after learning, for `dance
+/// --video`).
 void check_read_twice(const std::string& music, const std::string& why);
 
 /// Whether a command running `busy` jobs at once leaves a core idle: one

@@ -24,7 +24,8 @@ constexpr const char* kFormat = "robodance-qtable";
 constexpr int kVersion = 1;
 
 std::string read_file(const std::string& path) {
-  constexpr std::size_t kMaxBytes = std::size_t(64) << 20;  // the JSON of 1000 poses' table takes about 20 MB
+  // Values, visits and reward sums of 2000 poses take about 200 MB of JSON.
+  constexpr std::size_t kMaxBytes = std::size_t(256) << 20;
   return util::read_file(path, "Q table file", kMaxBytes);
 }
 

@@ -90,7 +90,7 @@ MjModelPtr load_file(const std::string& path, const std::string& what) {
 
 std::string read_text(const fs::path& path) {
   constexpr std::size_t kMaxBytes = std::size_t(16) << 20;  // Baxter's is 100 KB
-  return util::read_file(path.string(), "URDF file", kMaxBytes);
+  return util::read_file(path.string(), "robot model file", kMaxBytes);  // a URDF, or MuJoCo's saved MJCF
 }
 
 // The folder a package://NAME/ path means: the nearest ancestor of the URDF

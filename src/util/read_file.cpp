@@ -35,7 +35,10 @@ std::string read_file(const std::string& path, std::string_view what, std::size_
   struct stat st {};
   if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) throw Error(path, "is a directory, not a " + kind);
   Fd f{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};
-  if (f.fd < 0) throw Error(path, "cannot open the " + kind + " (" + std::strerror(errno) + ")");
+  if (f.fd < 0) {
+    const int why = errno;  // before any allocation may change it
+    throw Error(path, "cannot open the " + kind + " (" + std::strerror(why) + ")");
+  }
   const auto too_big = [&] { return Error(path, "more than " + size_text(max_bytes) + ": not a " + kind); };
   std::string out;
   if (::fstat(f.fd, &st) == 0 && S_ISREG(st.st_mode)) {
@@ -46,7 +49,10 @@ std::string read_file(const std::string& path, std::string_view what, std::size_
   for (;;) {
     const ssize_t n = ::read(f.fd, buf, sizeof buf);
     if (n < 0 && errno == EINTR) continue;
-    if (n < 0) throw Error(path, std::string("read error (") + std::strerror(errno) + ")");
+    if (n < 0) {
+      const int why = errno;
+      throw Error(path, std::string("read error (") + std::strerror(why) + ")");
+    }
     if (n == 0) break;
     if (out.size() + std::size_t(n) > max_bytes) throw too_big();  // a device or pipe that never ends
     out.append(buf, std::size_t(n));

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "robodance/error.hpp"
+
 #include <numeric>
 #include <random>
 #include <stdexcept>
@@ -53,7 +55,8 @@ TEST(HopCutter, WholeHopsInABlockArePassedInPlace) {
   EXPECT_TRUE(starts.empty());
   cut.push(std::span<const float>(x).subspan(3), [&](std::span<const float> h) { starts.push_back(h.data()); });
   ASSERT_EQ(starts.size(), 2u);
-  EXPECT_NE(starts[0], x.data());        // samples 1-10 straddled two blocks: a copy
+  // Samples 1-10 straddled two blocks: a copy, lying outside x.
+  EXPECT_TRUE(starts[0] < x.data() || starts[0] >= x.data() + x.size());
   EXPECT_EQ(starts[1], x.data() + 10);   // samples 11-20 lay whole in the second
   EXPECT_EQ(cut.pending().size(), 5u);
 }
@@ -92,7 +95,14 @@ TEST(HopCutter, ThrowingCallbackDropsTheRestAndLeavesTheCutterUsable) {
   EXPECT_EQ(next, std::vector<float>(x.begin(), x.begin() + 9));
 }
 
-TEST(HopCutter, RejectsAnEmptyHop) { EXPECT_THROW(HopCutter(0), std::invalid_argument); }
+TEST(HopCutter, RejectsAnEmptyHop) {
+  try {
+    HopCutter cut(0);
+    ADD_FAILURE() << "a hop of 0 accepted";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "hop cutter: a hop must be at least 1 sample, got 0");
+  }
+}
 
 }  // namespace
 }  // namespace robodance::audio

@@ -198,6 +198,15 @@ TEST_F(StreamingAllocations, MultifeatureOnsetAfterReserve) {
   EXPECT_GT(onset.features().frames(), 1000u);
 }
 
+// Blocks of any length, as a decoder gives them, cut into hops (HopCutter).
+TEST_F(StreamingAllocations, MultifeatureOnsetPushSamplesInOddBlocks) {
+  const beat::MultifeatureConfig cfg;
+  beat::MultifeatureOnset onset(cfg);
+  onset.reserve(std::size_t(20.0 * cfg.frame_rate_hz()) + 16);
+  EXPECT_EQ(pushes(1000, [&](std::span<const float> block) { onset.push_samples(block); }), 0);
+  EXPECT_GT(onset.features().frames(), 1000u);
+}
+
 TEST_F(StreamingAllocations, LearnedPieces) {
   const auto net = beat::BeatNetwork::load_default_causal();
   beat::LogSpectrogram spec;

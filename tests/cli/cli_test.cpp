@@ -215,12 +215,12 @@ TEST_F(Cli, InputsThatArePipesOrDevicesAreReadOnceAndBounded) {
     text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   }
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  // The log fits the pipe's buffer, so the writer's write never waits for a reader.
+  ASSERT_LT(text.size(), 65536u);
   std::thread writer([&] { std::ofstream(fifo) << text; });
   // The session ran without --dance: read whole from the pipe, it has no moves.
   r = run_command("timeout 60 " + kCli + " render " + q(fifo) + " -o " + q(d.file("x.mp4")));
-  // Had render never opened the pipe, this lets the writer's open return; the
-  // log fits the pipe's buffer, so its write never waits for a reader.
-  ASSERT_LT(text.size(), 65536u);
+  // Had render never opened the pipe, this lets the writer's open return.
   const int unblock = ::open(fifo.c_str(), O_RDONLY | O_NONBLOCK);
   writer.join();
   if (unblock >= 0) ::close(unblock);
@@ -234,7 +234,7 @@ TEST_F(Cli, InputsThatArePipesOrDevicesAreReadOnceAndBounded) {
     r = run_command("timeout 60 " + kCli + args);
     EXPECT_EQ(r.status, 1) << args << "\n" << r.err;
     EXPECT_EQ(count_lines(r.err), 1) << r.err;
-    EXPECT_NE(r.err.find("robodance: " + fifo + ": not a regular file (a pipe?): "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("robodance: " + fifo + ": a pipe, not a file: "), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("reads the music"), std::string::npos) << r.err;
   }
   if (::geteuid() != 0) GTEST_SKIP() << "mknod needs root";
@@ -244,7 +244,7 @@ TEST_F(Cli, InputsThatArePipesOrDevicesAreReadOnceAndBounded) {
       {" poses " + q(zero), "more than 16 MiB: not a pose file"},
       {" learn " + q(wav_) + " --moves 100 --poses " + q(zero) + " -o " + q(d.file("q.json")),
        "more than 16 MiB: not a pose file"},
-      {" dance " + q(wav_) + " --q " + q(zero) + " -o " + q(d.file("d.json")), "more than 64 MiB: not a Q table file"},
+      {" dance " + q(wav_) + " --q " + q(zero) + " -o " + q(d.file("d.json")), "more than 256 MiB: not a Q table file"},
       {" render " + q(zero) + " -o " + q(d.file("x.mp4")), "more than 256 MiB: not a choreography or session log"}};
   for (const auto& [args, problem] : cases) {
     r = run_command("timeout 60 " + kCli + args);

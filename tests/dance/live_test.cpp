@@ -17,6 +17,7 @@
 #include "robodance/audio/live_input.hpp"
 #include "robodance/audio/synth.hpp"
 #include "robodance/dance/clip.hpp"
+#include "robodance/beat/learned.hpp"
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
 #include "robodance/robot/kinematic_backend.hpp"
@@ -97,6 +98,31 @@ TEST(LiveSession, BeatsOfASteadyTrackThroughTheDevicePath) {
   int ahead = 0;
   for (const auto& b : rec.beats) ahead += b.time_s > b.known_at_s;
   EXPECT_GT(ahead, int(rec.beats.size()) / 2);
+}
+
+// The learned live tracker on a steady tone, then music: neither a beat nor
+// a tempo while only the tone sounds (the tempo was reported on a tone
+// before the onset rule, and beats announced), both once the music starts.
+TEST(LiveSession, TheLearnedTrackerReportsNothingOnASteadyTone) {
+  const audio::SynthTrack music = audio::synth_track({.bpm = 120, .duration_s = 16, .seed = 3});
+  std::vector<float> x(std::size_t(15 * 44100));
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = float(0.3 * std::sin(2 * M_PI * 440.0 * double(i) / 44100.0));
+  x.insert(x.end(), music.samples.begin(), music.samples.end());
+  LiveSessionConfig cfg;
+  cfg.network = beat::BeatNetwork::load_default_causal();
+  LiveSession session(cfg);
+  Recorder rec;
+  session.add_listener(&rec);
+  for (std::size_t at = 0; at < x.size(); at += 1000)
+    session.push(std::span<const float>(x).subspan(at, std::min<std::size_t>(1000, x.size() - at)));
+  session.finish();
+  ASSERT_FALSE(rec.tempo.empty());
+  EXPECT_GT(rec.tempo.front().at_s, 15.0) << "a tempo reported on the tone";
+  ASSERT_FALSE(rec.beats.empty());
+  EXPECT_GT(rec.beats.front().time_s, 15.0) << "a beat announced on the tone";
+  std::vector<double> ref;
+  for (double t : music.beats_s) ref.push_back(t + 15.0);
+  EXPECT_GE(test::beat_f_measure(between(ref, 21.0, 31.0), rec.times(21.0, 31.0), 0.07), 0.9);
 }
 
 TEST(LiveSession, FollowsATempoStep) {

@@ -61,9 +61,22 @@ TEST(ReadFile, ReadsANamedPipeWhole) {
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   const std::string bytes(200000, 'p');  // more than a pipe's buffer
   std::thread writer([&] { std::ofstream(fifo, std::ios::binary) << bytes; });
-  const std::string got = read_file(fifo, "pose file", 1 << 20);
+  std::string got;
+  EXPECT_NO_THROW(got = read_file(fifo, "pose file", 1 << 20));
   writer.join();
   EXPECT_EQ(got, bytes);
+}
+
+// A pipe has no size to look at first: it too stops at the cap. (Under the
+// pipe's buffer, so the writer is done before the reader gives up.)
+TEST(ReadFile, APipeStopsAtTheCap) {
+  TempDir d;
+  const std::string fifo = d.file("fifo");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::thread writer([&] { std::ofstream(fifo, std::ios::binary) << std::string(3000, 'p'); });
+  const std::string error = error_of(fifo, 2048);
+  writer.join();
+  EXPECT_EQ(error, fifo + ": more than 2 KiB: not a pose file");
 }
 
 // /dev/zero given as an input would be read for ever: it stops at the cap.

@@ -21,7 +21,7 @@ namespace robodance::audio {
 
 class HopCutter {
  public:
-  /// Throws std::invalid_argument for a hop of 0 samples.
+  /// Throws Error("hop cutter: ...") for a hop of 0 samples.
   explicit HopCutter(std::size_t hop);
 
   std::size_t hop() const { return buf_.size(); }

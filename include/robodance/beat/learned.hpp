@@ -272,7 +272,9 @@ struct LearnedConfig {
   /// the development sets has at least 33 (README, "No beat in a steady sound").
   int min_onsets = 4;
   double onset_activation = 0.1;
-  void validate() const;  ///< throws Error("learned: <field> must be ..., got X")
+  /// Throws Error("learned: <field> must be ..., got X"), or the DBN's own
+  /// ("beat dbn: ..."). Checked when a tracker is made, before any audio.
+  void validate() const;
 };
 
 /// From activations to Beats (times, BPM, tempo curve, meter, downbeats).

@@ -148,7 +148,7 @@ class LearnedBlocks final : public BlockTracker {
  public:
   LearnedBlocks(const BeatNetwork& net, std::shared_ptr<const BeatNetwork> owner, const LearnedConfig& cfg,
                 Activations* keep = nullptr)
-      : net_(net), owner_(std::move(owner)), cfg_(cfg), spec_(net.features()), keep_(keep) {}
+      : net_(net), owner_(std::move(owner)), cfg_((cfg.validate(), cfg)), spec_(net.features()), keep_(keep) {}
   int sample_rate() const override { return net_.features().sample_rate; }
   void push(std::span<const float> samples) override {
     samples_ += samples.size();
@@ -196,6 +196,7 @@ std::unique_ptr<BlockTracker> learned_block_tracker(std::shared_ptr<const BeatNe
 }
 
 Beats track_learned(std::span<const float> samples, const BeatNetwork& net, const LearnedConfig& cfg) {
+  cfg.validate();
   return decode(log_spectrogram(samples, net.features()), double(samples.size()) / net.features().sample_rate, net,
                 cfg);
 }

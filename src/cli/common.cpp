@@ -1,6 +1,5 @@
 #include "common.hpp"
 
-#include <sched.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -15,6 +14,7 @@
 
 #include "robodance/error.hpp"
 #include "robodance/util/atomic_file.hpp"
+#include "robodance/util/cores.hpp"
 
 namespace robodance::cli {
 
@@ -74,17 +74,7 @@ void emit(const std::string& path, const std::string& content) {
 
 void print_error(const std::string& message) { std::cerr << "robodance: " << message << "\n"; }
 
-bool cores_to_spare(int busy) {
-  // The cores this process may run on (taskset, a container's cpuset), not
-  // the machine's: under `taskset -c 0` there is none to spare.
-  unsigned cores = std::thread::hardware_concurrency();
-#ifdef __linux__
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  if (sched_getaffinity(0, sizeof set, &set) == 0) cores = unsigned(CPU_COUNT(&set));
-#endif
-  return cores > unsigned(std::max(1, busy));
-}
+bool cores_to_spare(int busy) { return util::usable_cores() > std::max(1, busy); }
 
 int run_parallel(int n, int jobs, const std::function<void(int)>& job, Progress* progress,
                  const std::vector<std::string>* names) {

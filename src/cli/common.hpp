@@ -46,8 +46,9 @@ void check_outputs(const std::vector<std::string>& inputs, const std::vector<std
 /// --video`).
 void check_read_twice(const std::string& music, const std::string& why);
 
-/// Whether a command running `busy` jobs at once leaves a core idle: one
-/// file's committee may then run its members in threads of their own.
+/// Whether a command running `busy` jobs at once leaves a core idle
+/// (util::usable_cores: under `taskset -c 0` none): one file's committee may
+/// then run its members in threads of their own.
 bool cores_to_spare(int busy);
 
 /// Runs job(i) for i in [0, n) on `jobs` threads. A job that throws records its

@@ -4,8 +4,8 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
+#include <string_view>
 #include <utility>
 
 #include "common.hpp"
@@ -137,11 +137,11 @@ void render_sheet(const robot::PoseSet& poses, const std::string& png_path, cons
 
 // A session log (robodance live --log) starts with its {"session": ...} line;
 // a choreography is one JSON object of another shape.
-bool is_session_log(const std::string& text) {
-  const std::string first = text.substr(0, text.find('\n'));
-  const std::string key = "\"session\"";
+bool is_session_log(std::string_view text) {
+  const std::string_view first = text.substr(0, text.find('\n'));  // a view: the text may be 256 MB
+  constexpr std::string_view key = "\"session\"";
   const auto at = first.find_first_not_of(" \t{");
-  return at != std::string::npos && first.compare(at, key.size(), key) == 0;
+  return at != std::string_view::npos && first.compare(at, key.size(), key) == 0;
 }
 
 void register_render_command(CLI::App& app) {

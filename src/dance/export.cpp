@@ -2,7 +2,6 @@
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -25,10 +24,6 @@ std::string number(double v) {  // shortest text that reads back as the same dou
 
 ojson reward_json(double r) {  // +2 stays "2", as in the paper
   return r == std::floor(r) && std::abs(r) < 1e9 ? ojson(static_cast<long long>(r)) : ojson(r);
-}
-
-std::string read_file(const std::string& path) {
-  return util::read_file(path, "choreography file", kMaxDanceFileBytes);
 }
 
 double get_number(const ojson& j, const char* key, const std::string& where) {
@@ -76,7 +71,9 @@ void write_choreography(const Choreography& c, const std::string& path) {
   util::write_text_atomic(path, out.str());
 }
 
-Choreography read_choreography(const std::string& path) { return parse_choreography(read_file(path), path); }
+Choreography read_choreography(const std::string& path) {
+  return parse_choreography(util::read_file(path, "choreography file", kMaxDanceFileBytes), path);
+}
 
 Choreography parse_choreography(const std::string& text, const std::string& path) {
   ojson j;

@@ -5,10 +5,8 @@
 #include <cctype>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <numbers>
-#include <sstream>
 
 #include "robodance/error.hpp"
 #include "robodance/robot/model.hpp"

@@ -8,11 +8,9 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <mutex>
 #include <regex>
 #include <set>
-#include <sstream>
 
 #include "robodance/error.hpp"
 #include "robodance/util/read_file.hpp"

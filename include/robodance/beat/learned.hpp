@@ -254,8 +254,14 @@ BarEstimate decode_bars(std::span<const float> downbeat_activation, std::span<co
 /// Leaves b as it is when the activations or the beats are too few for it.
 void add_bars(const Activations& act, Beats& b);
 
-/// The onsets of a beat activation: its peaks (above the frame before, not
-/// below the frame after) reaching `level`, counted up to `enough`.
+/// Whether a frame's beat activation `a` is an onset: a peak (above the
+/// frame before, not below the frame after) reaching `level`. The one rule
+/// of the offline count and the live tracker's window.
+inline bool is_activation_onset(float before, float a, float after, double level) {
+  return a >= level && a > before && a >= after;
+}
+/// The onsets of a beat activation (is_activation_onset; the first and last
+/// frames' missing neighbour counts as lower), counted up to `enough`.
 int activation_onsets(std::span<const float> beat_activation, double level,
                       int enough = std::numeric_limits<int>::max());
 

@@ -257,8 +257,8 @@ struct LearnedTracker::Impl {
     out.clear();
     samples += net->features().hop;
     const auto act = stream.push(frame);
-    // The last frame was a peak (the rule offline, a frame late).
-    if (last_activation >= cfg.onset_activation && last_activation > before_last && last_activation >= act.beat) {
+    // The last frame's onset, seen now that its next frame is here.
+    if (is_activation_onset(before_last, last_activation, act.beat, cfg.onset_activation)) {
       onsets[next_onset] = double(samples - net->features().hop) / net->features().sample_rate;
       next_onset = (next_onset + 1) % onsets.size();
     }

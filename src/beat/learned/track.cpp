@@ -82,10 +82,11 @@ void add_bars(const Activations& act, Beats& b) {
 int activation_onsets(std::span<const float> a, double level, int enough) {
   // Peaks, not rises through the level: dense music keeps the activation
   // above it between beats.
+  constexpr float kNone = -std::numeric_limits<float>::infinity();
   int onsets = 0;
   const std::size_t n = a.size();
   for (std::size_t t = 0; t < n && onsets < enough; ++t)
-    onsets += a[t] >= level && (t == 0 || a[t] > a[t - 1]) && (t + 1 == n || a[t] >= a[t + 1]);
+    onsets += is_activation_onset(t > 0 ? a[t - 1] : kNone, a[t], t + 1 < n ? a[t + 1] : kNone, level);
   return onsets;
 }
 

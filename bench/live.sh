@@ -7,7 +7,8 @@
 #   bench/live.sh [BUILD_DIR] [CORPUS_DIR]    (default build/release, ../shared/corpus/synth)
 # Without the corpus, the bench synthesises its own steady, step and ramp tracks.
 # The real-speed run takes as long as its track (30 s); LIVE_REALTIME=0 skips it.
-# LIVE_METHOD=learned measures the live learned tracker (`live --method learned`).
+# It measures the live learned tracker, as `robodance live` runs it; LIVE_METHOD=paper
+# measures the paper's two-state tracker (`live --method paper`).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 build=${1:-build/release}
@@ -16,7 +17,11 @@ bench="$build/bench/robodance_bench_live"
 [[ -x $bench ]] || { echo "live: $bench not built (cmake --build $build --target robodance_bench_live)" >&2; exit 1; }
 
 args=()
-[[ ${LIVE_METHOD:-paper} == learned ]] && args+=(--learned)
+case ${LIVE_METHOD:-learned} in
+  learned) args+=(--learned) ;;
+  paper) ;;
+  *) echo "live: LIVE_METHOD must be learned or paper, got '$LIVE_METHOD'" >&2; exit 2 ;;
+esac
 command -v aubio >/dev/null && args+=(--aubio) || echo "live: aubio not installed: no aubio column" >&2
 files=()
 if [[ -d $corpus ]]; then

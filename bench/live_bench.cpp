@@ -5,7 +5,7 @@
 //
 //   robodance_bench_live [--learned] [--aubio] [--realtime FILE] [--precompute] FILE...
 //     --learned   the live learned tracker (causal network + DBN filter, as
-//                 `robodance live --method learned`); the offline column is
+//                 `robodance live` runs it); the offline column is
 //                 then `--method learned` too
 //     FILE        audio with FILE's stem + ".beats" beside it (one time a line)
 //     --aubio     also score `aubio beat FILE`

@@ -13,15 +13,15 @@ Beats analyse_file(const std::string& path, const AnalyseConfig& cfg) {
   audio::StreamConfig scfg;
   scfg.sample_rate = cfg.sample_rate;
   scfg.on_progress = cfg.on_progress;
-  // The causal tracker of the learned method is its causal network with the
-  // DBN filtered forward; every other method's is the paper's two-state model.
+  // The causal tracker of every method but the paper's is the causal network
+  // with the DBN filtered forward; the paper's is its own two-state model.
   if (cfg.realtime && causal_is_learned(cfg.method)) {
     const auto net = BeatNetwork::load_default_causal();
     scfg.sample_rate = net->features().sample_rate;
     audio::MonoStream stream(path, scfg);
     return track_learned_causal(stream, net);
   }
-  if (cfg.realtime || cfg.method == Method::paper) {
+  if (cfg.method == Method::paper) {  // causal by construction: --realtime or not, the same beats
     audio::MonoStream stream(path, scfg);
     PaperConfig pcfg;
     pcfg.tracker.sample_rate = cfg.sample_rate;

@@ -37,7 +37,9 @@ void add_analysis_options(CLI::App* cmd, BeatOptions& o) {
                   "default: " + std::string(beat::to_string(beat::default_method)))
       ->check(CLI::IsMember(beat::method_names()))
       ->capture_default_str();
-  cmd->add_flag("--realtime", o.realtime, "The causal streaming tracker's beats (each predicted from the past 6 s)");
+  cmd->add_flag("--realtime", o.realtime,
+                "The causal streaming tracker's beats, as live predicts them: the causal beat network and DBN filter, "
+                "or with --method paper the paper's two-state model (each beat predicted from the past 6 s)");
   cmd->add_option("-j,--jobs", o.jobs, "Files analysed in parallel")->check(CLI::Range(1, 64))->capture_default_str();
 }
 
@@ -53,6 +55,7 @@ nlohmann::json to_json(const std::string& file, const beat::Beats& b, const beat
   nlohmann::json j;
   j["file"] = file;
   j["method"] = cfg.realtime ? "realtime" : beat::to_string(cfg.method);
+  if (cfg.realtime) j["causal_tracker"] = beat::causal_is_learned(cfg.method) ? "learned" : "paper";
   j["bpm"] = std::round(b.bpm * 100.0) / 100.0;
   j["meter"] = b.meter;
   j["duration"] = b.duration_s;

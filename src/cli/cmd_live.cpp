@@ -192,8 +192,9 @@ void register_live_command(CLI::App& app) {
   c->add_option("--log", o.log, "Session log (JSON Lines, written as it happens: beats, tempo, moves, rewards)");
   c->add_flag("--list-devices", o.list_devices, "List the capture devices and exit");
   c->add_option("--method", o.method,
-                "Causal tracker: paper (Davies two-state model; multifeature too) or learned (causal beat network + DBN "
-                "filter; committee too); default: " + std::string(beat::causal_is_learned(beat::default_method) ? "learned" : "paper"))
+                "Causal tracker: paper (the paper's Davies two-state model), or any other method for the learned one "
+                "(causal beat network + DBN filter); default: " +
+                    std::string(beat::causal_is_learned(beat::default_method) ? "learned" : "paper"))
       ->check(CLI::IsMember(beat::method_names()))
       ->capture_default_str();
   c->callback([] { run_live(o); });

@@ -165,7 +165,8 @@ TEST(Methods, CommitteeIsNamedAndItsCausalTrackerIsTheLearnedOne) {
   EXPECT_TRUE(causal_is_learned(Method::committee));
   EXPECT_TRUE(causal_is_learned(Method::learned));
   EXPECT_FALSE(causal_is_learned(Method::paper));
-  EXPECT_FALSE(causal_is_learned(Method::multifeature));
+  EXPECT_TRUE(causal_is_learned(Method::multifeature));  // it has no causal tracker of its own
+  EXPECT_TRUE(causal_is_learned(default_method));
   for (const std::string& n : method_names()) EXPECT_NO_THROW(parse_method(n)) << n;
   EXPECT_EQ(method_names().back(), "default");
   EXPECT_EQ(test::error_of([] { parse_method("vote"); }),

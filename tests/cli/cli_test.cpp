@@ -695,6 +695,47 @@ TEST_F(Cli, LiveFromStandardInputPrintsBeatsAsJsonLines) {
   }
 }
 
+// The causal tracker (`--realtime`, `live`) of every method but the paper's
+// is the learned one; `--method paper` is the paper's tracker, which is causal
+// whether --realtime is asked or not.
+TEST_F(Cli, TheCausalTrackerIsTheLearnedOneButForThePaper) {
+  auto beats = [&](const std::string& args) {
+    auto r = run_command(kCli + " beats " + q(wav_) + " " + args);
+    EXPECT_EQ(r.status, 0) << args << ": " << r.err;
+    return r.out;
+  };
+  const std::string learned = beats("--method learned --realtime"), paper = beats("--method paper");
+  ASSERT_GT(count_lines(learned), 10);
+  ASSERT_GT(count_lines(paper), 10);
+  ASSERT_NE(learned, paper);  // two trackers: the equalities below can fail
+  EXPECT_EQ(beats("--realtime"), learned);
+  EXPECT_EQ(beats("--method multifeature --realtime"), learned);
+  EXPECT_EQ(beats("--method committee --realtime"), learned);
+  EXPECT_EQ(beats("--method paper --realtime"), paper);
+  EXPECT_NE(beats("--realtime --format json").find("\"causal_tracker\": \"learned\""), std::string::npos);
+  EXPECT_NE(beats("--method paper --realtime --format json").find("\"causal_tracker\": \"paper\""),
+            std::string::npos);
+
+  // live's default is the learned tracker too: on a steady tone (one onset)
+  // it announces no beat, where the paper's tracker, left as the paper has
+  // it, follows the tone.
+  TempDir d;
+  const std::string tone = d.file("tone.wav");
+  std::vector<float> x(std::size_t(16000 * 20));
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = 0.5f * float(std::sin(2.0 * M_PI * 440.0 * double(i) / 16000.0));
+  robodance::audio::write_wav(tone, x, 16000, 1);
+  auto live_beats = [&](const std::string& args) {
+    auto r = run_command(kCli + " live --input " + q(tone) + " --speed 0 --format json" + args);
+    EXPECT_EQ(r.status, 0) << args << ": " << r.err;
+    int n = 0;
+    std::istringstream lines(r.out);
+    for (std::string line; std::getline(lines, line);) n += nlohmann::json::parse(line).contains("beat");
+    return n;
+  };
+  EXPECT_EQ(live_beats(""), 0);
+  EXPECT_GT(live_beats(" --method paper"), 10);
+}
+
 TEST_F(Cli, LiveDanceWritesASessionLog) {
   TempDir d;
   const std::string log = d.file("session.jsonl");

@@ -21,9 +21,14 @@ Method parse_method(const std::string& name);
 /// The names parse_method() takes, "default" last.
 const std::vector<std::string>& method_names();
 /// Whether the causal tracker (`--realtime`, `live`) of method m is the
-/// learned one (its causal network and the DBN filtered forward); else it
-/// is the paper's two-state model.
-constexpr bool causal_is_learned(Method m) { return m == Method::learned || m == Method::committee; }
+/// learned one (its causal network and the DBN filtered forward): for every
+/// method but the paper's, whose tracker is causal already and stays the
+/// paper's two-state model. Multifeature decodes the whole file and has no
+/// causal tracker of its own; of the two causal ones the learned one is the
+/// better on every set measured (F on the real recordings 0.807 against
+/// 0.746, synthesised 0.944 against 0.873, held-out songs 0.841 against
+/// 0.672, live 0.936 against 0.868: README, "Beat tracking").
+constexpr bool causal_is_learned(Method m) { return m != Method::paper; }
 /// The method `default` means.
 constexpr Method default_method = Method::multifeature;
 const char* to_string(Method m);

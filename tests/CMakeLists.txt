@@ -32,6 +32,7 @@ foreach(src ${ROBODANCE_TESTS})
   endif()
   if(layer STREQUAL "audio")  # fixtures in every format are written with libsndfile itself
     target_link_libraries(${target} PRIVATE PkgConfig::SNDFILE)
+    target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src/audio)  # its internal parts (the spool) too
   endif()
   if(layer STREQUAL "render")  # the renderer's own parts (Offscreen, the framing camera) are tested too
     target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src/render)

@@ -20,6 +20,7 @@
 #include "mpeg_check.hpp"
 #include "quiet_stderr.hpp"
 #include "riff_check.hpp"
+#include "spool.hpp"
 #include "robodance/error.hpp"
 #include "robodance/util/fixed.hpp"
 #include "robodance/util/warning.hpp"
@@ -70,17 +71,35 @@ std::string encoding_name(int format) {
 
 // Checks that sf_open's reason would get wrong: libsndfile reports a missing
 // file, a folder and an empty file all as "Format not recognised".
-void check_is_readable_file(const std::string& path) {
+void check_is_readable_file(const std::string& path, const std::string& name) {
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);
-  if (!fs::exists(st)) throw Error(path, "no such file");
-  if (fs::is_directory(st)) throw Error(path, "is a directory");
+  if (!fs::exists(st)) throw Error(name, "no such file");
+  if (fs::is_directory(st)) throw Error(name, "is a directory");
   if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
     std::fclose(f);
   } else {
-    throw Error(path, std::string("cannot open (") + std::strerror(errno) + ")");
+    throw Error(name, std::string("cannot open (") + std::strerror(errno) + ")");
   }
-  if (fs::is_regular_file(st) && fs::file_size(path, ec) == 0 && !ec) throw Error(path, "empty file");
+  if (fs::is_regular_file(st) && fs::file_size(path, ec) == 0 && !ec) throw Error(name, "empty file");
+}
+
+// libsndfile's recognition of the start of a pipe: an input no decoder
+// reads is refused after its first MiB, not after 4 GiB.
+void check_spool_head(const std::string& partial, const std::string& name) {
+  SF_INFO sfi{};
+  SNDFILE* f = nullptr;
+  std::string reason;
+  {
+    detail::QuietStderr quiet;
+    f = sf_open(partial.c_str(), SFM_READ, &sfi);
+    if (!f) reason = sf_strerror(nullptr);
+  }
+  if (f) {
+    sf_close(f);
+    return;
+  }
+  throw Error(name, "not an audio file libsndfile can read (" + reason + ")");
 }
 
 // Calls look(read_at, size) on the file's bytes when it is a regular file;
@@ -110,9 +129,9 @@ auto look_at_regular_file(const std::string& path, Look look) -> std::optional<d
 }
 
 // Headers libsndfile would loop on (riff_check.hpp).
-void check_chunk_layout(const std::string& path) {
+void check_chunk_layout(const std::string& path, const std::string& name) {
   const auto fault = look_at_regular_file(path, detail::riff_fault);
-  if (fault && *fault) throw Error(path, **fault);
+  if (fault && *fault) throw Error(name, **fault);
 }
 
 }  // namespace
@@ -205,18 +224,37 @@ struct Decoder::Impl {
   std::string read_error;        // libsndfile's reason for the last failed read
   int retries = 0, resyncs = 0;
   bool ended = false;
+  std::unique_ptr<detail::Spool> spool;  // a pipe's bytes, when the input is one
+  std::string source;                    // what is opened: the path, or the spool
+
+  // Standard input ("-") or a pipe is read into a spool first (spool.hpp);
+  // standard input redirected from a file is that file.
+  std::string source_of(const std::string& path) {
+    if (path == "-") {
+      if (::isatty(STDIN_FILENO))
+        throw Error(info.path, "a terminal, not music: pipe or redirect the music in (robodance beats - < song.wav)");
+      struct stat sb {};
+      if (::fstat(STDIN_FILENO, &sb) == 0 && S_ISREG(sb.st_mode)) return "/proc/self/fd/0";
+    } else if (!detail::needs_spool(path)) {
+      return path;
+    }
+    spool = std::make_unique<detail::Spool>(path, info.path,
+                                            [this](const std::string& partial) { check_spool_head(partial, info.path); });
+    return spool->path();
+  }
 
   explicit Impl(const std::string& path) {
-    info.path = path;
-    check_is_readable_file(path);
-    check_chunk_layout(path);
+    info.path = path == "-" ? "stdin" : path;
+    source = source_of(path);
+    check_is_readable_file(source, info.path);
+    check_chunk_layout(source, info.path);
     SF_INFO sfi{};
     std::string reason;
     {
       // libmpg123 (inside libsndfile) prints "Note: Illegal Audio-MPEG-Header"
       // while probing a file that is not MP3; the user gets one line of ours.
       detail::QuietStderr quiet;
-      file = sf_open(path.c_str(), SFM_READ, &sfi);
+      file = sf_open(source.c_str(), SFM_READ, &sfi);
       // libsndfile's last open error, read under the same lock, so it is this file's.
       if (!file) reason = sf_strerror(nullptr);
     }
@@ -224,7 +262,7 @@ struct Decoder::Impl {
       // Its MPEG probe ends in "File does not exist or is not a regular
       // file", wrong for a file we have just opened: say what it means.
       if (reason.find("does not exist") != std::string::npos) reason = "no format it reads recognises the data";
-      throw Error(path, "not an audio file libsndfile can read (" + reason + ")");
+      throw Error(info.path, "not an audio file libsndfile can read (" + reason + ")");
     }
     info.sample_rate = sfi.samplerate;
     info.channels = sfi.channels;
@@ -241,7 +279,7 @@ struct Decoder::Impl {
     if (info.frames == 0 && !length_unknown) fail("no audio frames");
     mpeg = (sfi.format & SF_FORMAT_TYPEMASK) == SF_FORMAT_MPEG;
     const auto exact = look_at_regular_file(
-        path, [&](const detail::ReadAt& read_at, std::uint64_t size) { return !mpeg || detail::mpeg_length_is_exact(read_at, size); });
+        source, [&](const detail::ReadAt& read_at, std::uint64_t size) { return !mpeg || detail::mpeg_length_is_exact(read_at, size); });
     regular = exact.has_value() && sfi.seekable;
     exact_length = regular && *exact;
     if (mpeg) mpg123_said = ::memfd_create("robodance-mpg123", MFD_CLOEXEC);  // -1: to /dev/null
@@ -417,7 +455,7 @@ struct Decoder::Impl {
     SF_INFO sfi{};
     {
       detail::QuietStderr quiet;
-      file = sf_open(info.path.c_str(), SFM_READ, &sfi);
+      file = sf_open(source.c_str(), SFM_READ, &sfi);
     }
     if (file && sfi.channels == info.channels && sfi.samplerate == info.sample_rate) return true;
     if (file) sf_close(file);  // not the file it was: nothing more to read from it

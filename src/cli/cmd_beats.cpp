@@ -29,7 +29,7 @@ struct BeatOptions {
 };
 
 void add_analysis_options(CLI::App* cmd, BeatOptions& o) {
-  cmd->add_option("FILE", o.files, "Audio files (WAV, FLAC, Ogg Vorbis, Opus, MP3)")->required();
+  cmd->add_option("FILE", o.files, "Audio files (WAV, FLAC, Ogg Vorbis, Opus, MP3); - for standard input")->required();
   cmd->add_option("--method", o.method,
                   "paper: the paper's Davies two-state tracker; multifeature: multi-band onsets and joint "
                   "tempo/phase decoding over the whole file; learned: a trained beat network and a tempo-phase DBN; "
@@ -74,6 +74,8 @@ nlohmann::json to_json(const std::string& file, const beat::Beats& b, const beat
 // Analyses every file (in parallel), reports the bad ones, keeps the good.
 std::vector<std::optional<beat::Beats>> analyse_all(const BeatOptions& o, int& failed) {
   check_outputs(o.files, {o.output});
+  if (std::count(o.files.begin(), o.files.end(), "-") > 1)
+    throw Error("-", "given more than once: standard input can be read once");
   beat::AnalyseConfig cfg = analyse_config(o);
   std::vector<std::optional<beat::Beats>> results(o.files.size());
   Progress progress("analysing", int(o.files.size()));
@@ -157,7 +159,7 @@ void register_beat_commands(CLI::App& app) {
 
   static std::string plot_file, plot_out, plot_method = "default";
   auto* p = app.add_subcommand("plot", "Draw the paper's Figure 2 for a file: waveform, STFT, onset function, beats");
-  p->add_option("FILE", plot_file, "Audio file")->required();
+  p->add_option("FILE", plot_file, "Audio file (- for standard input redirected from a file)")->required();
   p->add_option("-o,--output", plot_out, "PNG to write")->required();
   p->add_option("--method", plot_method, "Beat method")->check(CLI::IsMember(beat::method_names()));
   p->callback([] {

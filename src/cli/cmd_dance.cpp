@@ -101,7 +101,7 @@ learn::LearningResult run_learning(robot::Backend& backend, const robot::PoseSet
 }
 
 void add_common(CLI::App* c, std::string& file, std::string& method, std::string& poses, std::string& backend) {
-  c->add_option("FILE", file, "Music file")->required();
+  c->add_option("FILE", file, "Music file (- for standard input)")->required();
   c->add_option("--method", method, "Beat method")
       ->check(CLI::IsMember(beat::method_names()))
       ->capture_default_str();

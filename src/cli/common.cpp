@@ -57,11 +57,17 @@ void check_outputs(const std::vector<std::string>& inputs, const std::vector<std
 }
 
 void check_read_twice(const std::string& music, const std::string& why) {
+  if (music.empty()) return;
   std::error_code ec;
-  const auto st = std::filesystem::status(music, ec);  // follows links: <(...) is a link to a pipe
+  // Follows links: <(...) is a link to a pipe, and "-" (standard input) is
+  // fd 0, which may be a pipe or a file redirected in.
+  const auto st = std::filesystem::status(music == "-" ? "/proc/self/fd/0" : music, ec);
+  const bool once = std::filesystem::is_fifo(st) || std::filesystem::is_socket(st) ||
+                    (music == "-" && !std::filesystem::is_regular_file(st));
   // Anything else (missing, a folder, a device) the decoder names, as for every command.
-  if (music.empty() || !(std::filesystem::is_fifo(st) || std::filesystem::is_socket(st))) return;
-  throw Error(music, "a pipe, not a file: " + why + ", and a pipe can be read once; save it to a file");
+  if (!once) return;
+  throw Error(music == "-" ? "stdin" : music,
+              "a pipe, not a file: " + why + ", and a pipe can be read once; save it to a file");
 }
 
 void emit(const std::string& path, const std::string& content) {

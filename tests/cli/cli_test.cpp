@@ -254,6 +254,38 @@ TEST_F(Cli, InputsThatArePipesOrDevicesAreReadOnceAndBounded) {
   EXPECT_TRUE(std::filesystem::is_character_file(zero));
 }
 
+// "-" is standard input: a pipe (spooled, src/audio/spool.hpp) or a file
+// redirected in reads as the file itself; nothing on it, or "-" twice, is
+// one line. The commands that read the music twice take a redirected file,
+// not a pipe.
+TEST_F(Cli, MusicOnStandardInputIsDash) {
+  auto r = run_command(kCli + " beats " + q(wav_));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string want = r.out;
+  ASSERT_GT(count_lines(want), 10);
+  for (const std::string& cmd : {"(cat " + q(wav_) + " | " + kCli + " beats -)", "(" + kCli + " beats - < " + q(wav_) + ")"}) {
+    r = run_command(cmd);
+    EXPECT_EQ(r.status, 0) << cmd << ": " << r.err;
+    EXPECT_EQ(r.out, want) << cmd;
+  }
+  r = run_command(kCli + " beats -");  // run_command's standard input is /dev/null
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "robodance: stdin: empty (nothing came through the pipe)\n");
+  r = run_command("(" + kCli + " beats - - < " + q(wav_) + ")");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "robodance: -: given more than once: standard input can be read once\n");
+
+  TempDir d;
+  r = run_command("(" + kCli + " plot - -o " + q(d.file("p.png")) + " < " + q(wav_) + ")");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(d.file("p.png")));
+  r = run_command("(cat " + q(wav_) + " | " + kCli + " plot - -o " + q(d.file("p2.png")) + ")");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_EQ(r.err.rfind("robodance: stdin: a pipe, not a file: ", 0), 0u) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(d.file("p2.png")));
+}
+
 // An output folder that does not exist is found before the work starts (a
 // learning run on the robot takes most of an hour), in one line naming the
 // path, and nothing is left behind.

@@ -37,7 +37,7 @@ inline constexpr double kMaxSampleMagnitude = 1e3;
 
 /// What a file holds, as read from its header.
 struct Info {
-  std::string path;
+  std::string path;           ///< as given ("stdin" for "-"): what messages call it
   int sample_rate = 0;        ///< [Hz], within kMinSampleRate..kMaxSampleRate
   int channels = 0;           ///< >= 1
   std::int64_t frames = 0;    ///< per channel; may be an estimate for MP3; 0 when the file does not
@@ -82,6 +82,14 @@ std::vector<std::string> supported_extensions();
 /// length libsndfile cannot find (an Ogg cut inside a page) has frames 0 and
 /// warns "PATH: the file does not give its length ...".
 /// libmpg123's own stderr lines are kept off the terminal.
+/// `path` "-" is standard input (messages call it "stdin"). Standard input
+/// on a pipe, a FIFO, or a path leading to one (/dev/stdin, <(...)) is first
+/// read into an anonymous temporary file in $TMPDIR (else /tmp), so that
+/// every format reads from a pipe as from a file (libsndfile reads FLAC and
+/// Ogg only from a file it can seek); more errors there: "empty (nothing came
+/// through the pipe)", "more than 4 GiB on a pipe: ...", "a terminal, not
+/// music: ...", and "not an audio file ..." once the first MiB is not one
+/// (a garbage pipe is not read to its end).
 class Decoder {
  public:
   explicit Decoder(const std::string& path);

@@ -2,6 +2,8 @@
 find_package(PkgConfig REQUIRED)
 include(MuJoCo)  # optional physics backend and video: ROBODANCE_HAVE_MUJOCO, ROBODANCE_HAVE_VIDEO
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+# FFmpeg decodes what libsndfile cannot read: M4A/AAC, ALAC, WebM, WMA, AC-3, a video's audio
+pkg_check_modules(AVFORMAT REQUIRED IMPORTED_TARGET libavformat libavcodec libswresample libavutil)
 pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)

@@ -7,9 +7,11 @@ cd "$(dirname "$0")/.."
 PACKAGES=(
   # toolchain
   build-essential cmake ninja-build pkg-config
-  # audio: decoding (libsndfile reads WAV/FLAC/Ogg/Opus/MP3 through mpg123),
+  # audio: decoding (libsndfile reads WAV/FLAC/Ogg/Opus/MP3 through mpg123;
+  # FFmpeg what it does not: M4A/AAC, ALAC, WebM, WMA, AC-3, a video's audio),
   # resampling, FFT
-  libsndfile1-dev libmpg123-dev libsamplerate0-dev libfftw3-dev
+  libsndfile1-dev libmpg123-dev libavformat-dev libavcodec-dev libswresample-dev libavutil-dev
+  libsamplerate0-dev libfftw3-dev
   # maths, command line, JSON, drawing
   libeigen3-dev libcli11-dev nlohmann-json3-dev libcairo2-dev
   # robot description (reference URDF check)

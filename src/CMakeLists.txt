@@ -25,7 +25,8 @@ function(robodance_layer name)
 endfunction()
 
 robodance_layer(util)
-robodance_layer(audio DEPS robodance_util PRIVATE_DEPS PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::PORTAUDIO)
+robodance_layer(audio DEPS robodance_util PRIVATE_DEPS PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::PORTAUDIO
+                PkgConfig::AVFORMAT)
 robodance_layer(beat  DEPS robodance_audio Threads::Threads
                 PRIVATE_DEPS PkgConfig::FFTW3F Eigen3::Eigen nlohmann_json::nlohmann_json)
 # The shipped beat networks (data/beat_tcn*.rdnn, see train/) compiled into

@@ -17,6 +17,7 @@
 #include <string_view>
 #include <system_error>
 
+#include "av_decoder.hpp"
 #include "mpeg_check.hpp"
 #include "quiet_stderr.hpp"
 #include "riff_check.hpp"
@@ -99,6 +100,7 @@ void check_spool_head(const std::string& partial, const std::string& name) {
     sf_close(f);
     return;
   }
+  if (detail::av_recognises(partial)) return;
   throw Error(name, "not an audio file libsndfile can read (" + reason + ")");
 }
 
@@ -151,6 +153,9 @@ std::vector<std::string> supported_extensions() {
     if (major == SF_FORMAT_MPEG) ext.insert(ext.end(), {"mp3", "mp2", "mp1"});
     if (major == SF_FORMAT_AIFF) ext.emplace_back("aif");
   }
+  // and FFmpeg's (av_decoder.hpp): M4A, WebM/Matroska, WMA, raw AAC/AC-3,
+  // WavPack, Monkey's Audio, and the videos whose audio it reads
+  ext.insert(ext.end(), {"m4a", "mp4", "aac", "webm", "mka", "mkv", "wma", "ac3", "wv", "ape", "mov"});
   std::sort(ext.begin(), ext.end());
   ext.erase(std::unique(ext.begin(), ext.end()), ext.end());
   return ext;
@@ -225,6 +230,7 @@ struct Decoder::Impl {
   int retries = 0, resyncs = 0;
   bool ended = false;
   std::unique_ptr<detail::Spool> spool;  // a pipe's bytes, when the input is one
+  std::unique_ptr<detail::AvDecoder> av;  // FFmpeg, for what libsndfile does not read
   std::string source;                    // what is opened: the path, or the spool
 
   // Standard input ("-") or a pipe is read into a spool first (spool.hpp);
@@ -257,6 +263,10 @@ struct Decoder::Impl {
       file = sf_open(source.c_str(), SFM_READ, &sfi);
       // libsndfile's last open error, read under the same lock, so it is this file's.
       if (!file) reason = sf_strerror(nullptr);
+    }
+    if (!file && detail::av_recognises(source)) {
+      open_av();
+      return;
     }
     if (!file) {
       // Its MPEG probe ends in "File does not exist or is not a regular
@@ -317,8 +327,49 @@ struct Decoder::Impl {
     throw Error(info.path, problem);
   }
 
+  // What libsndfile does not read (M4A, WebM, WMA, a video's audio): FFmpeg,
+  // which keeps the timeline itself (a rejected packet comes out as silence).
+  void open_av() {
+    av = std::make_unique<detail::AvDecoder>(source, info.path);
+    info.sample_rate = av->sample_rate();
+    info.channels = av->channels();
+    info.frames = av->frames();
+    length_unknown = info.frames == 0;
+    info.format = av->format();
+    info.encoding = av->encoding();
+  }
+
+  std::size_t read_av(float* out, std::size_t frames) {
+    const std::size_t n = av->read(std::span<float>(out, frames * std::size_t(info.channels)));
+    position += std::int64_t(n);
+    if (n == 0) finish_av();
+    return n;
+  }
+
+  // The file's own length is an estimate here (AAC decodes up to a frame
+  // past it), so only what is missing is judged, as for libsndfile's files.
+  void finish_av() {
+    ended = true;
+    const int rate = info.sample_rate;
+    const std::int64_t silence = av->silenced_frames(), audio = position - silence;
+    if (audio <= 0) fail(silence > 0 ? "damaged: none of its audio decodes" : "no audio frames");
+    if (!length_unknown && double(position) < kMinHeldFraction * double(info.frames))
+      fail("truncated: only " + seconds(position, rate) + " s of the " + seconds(info.frames, rate) +
+           " s of audio the file promises can be read");
+    if (double(silence) > kMaxMissingFraction * double(position))
+      fail("damaged: " + seconds(silence, rate) + " s of its " + seconds(position, rate) +
+           " s cannot be decoded; too little is left to analyse");
+    if (av->damaged_packets() > 0)
+      util::warn(info.path + ": damaged: the decoder skipped " + std::to_string(av->damaged_packets()) +
+                 " unreadable packets (" + seconds(silence, rate) + " s of silence in their place); analysing the rest");
+    else if (!length_unknown && double(info.frames - position) > kLengthToleranceS * rate)
+      util::warn(info.path + ": truncated: the file promises " + seconds(info.frames, rate) + " s of audio, " +
+                 seconds(position, rate) + " s decode; analysing that");
+  }
+
   std::size_t read(float* out, std::size_t frames) {
     if (frames == 0 || ended) return 0;
+    if (av) return read_av(out, frames);
     for (;;) {
       if (gap > 0) {
         // the stretch a resync skipped, so what follows keeps its time in the file

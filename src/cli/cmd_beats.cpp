@@ -29,7 +29,7 @@ struct BeatOptions {
 };
 
 void add_analysis_options(CLI::App* cmd, BeatOptions& o) {
-  cmd->add_option("FILE", o.files, "Audio files (WAV, FLAC, Ogg Vorbis, Opus, MP3); - for standard input")->required();
+  cmd->add_option("FILE", o.files, "Audio files (WAV, FLAC, Ogg Vorbis, Opus, MP3, M4A/AAC, WebM, WMA, a video's audio); - for standard input")->required();
   cmd->add_option("--method", o.method,
                   "paper: the paper's Davies two-state tracker; multifeature: multi-band onsets and joint "
                   "tempo/phase decoding over the whole file; learned: a trained beat network and a tempo-phase DBN; "

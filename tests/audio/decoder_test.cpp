@@ -152,7 +152,7 @@ TEST(Decoder, MovesKeepTheOpenFile) {
 
 TEST(Decoder, SupportedExtensionsNameTheMusicFormats) {
   const auto ext = supported_extensions();
-  for (const char* e : {"wav", "flac", "ogg", "opus", "mp3", "aiff"})
+  for (const char* e : {"wav", "flac", "ogg", "opus", "mp3", "aiff", "m4a", "webm", "wma"})
     EXPECT_NE(std::find(ext.begin(), ext.end(), e), ext.end()) << e;
   EXPECT_TRUE(std::is_sorted(ext.begin(), ext.end()));
 }

@@ -1,6 +1,8 @@
 /// \file decoder.hpp
 /// Streaming audio file reader (libsndfile: WAV 8/16/24/32-bit PCM and float,
-/// FLAC, Ogg Vorbis, Opus, MP3 through mpg123) and the mono 44.1 kHz stream
+/// FLAC, Ogg Vorbis, Opus, MP3 through mpg123; FFmpeg for what libsndfile does
+/// not read: M4A (AAC, ALAC), WebM/Matroska, WMA, AC-3, WavPack, the audio of
+/// an MP4/MKV/AVI video) and the mono 44.1 kHz stream
 /// the analysis runs on (the paper, section 4: fs = 44.1 kHz). Memory is
 /// bounded by the block size, never by the file's length: a 1-hour file
 /// streams in a few MB (bench/audio_memory.sh).
@@ -54,7 +56,12 @@ struct Info {
 std::vector<std::string> supported_extensions();
 
 /// Reads interleaved float frames (normalised to [-1, 1] for integer formats)
-/// of any libsndfile format, block by block.
+/// of any libsndfile format, block by block. A file libsndfile does not
+/// recognise goes to FFmpeg when FFmpeg's probe recognises a container on
+/// its allow-list (src/audio/av_decoder.hpp); its errors are then FFmpeg's
+/// ("no audio stream", ...), and at the end "truncated: ...", "damaged: ..."
+/// as below. Anything else keeps libsndfile's "not an audio file libsndfile
+/// can read (...)".
 /// Throws robodance::Error("PATH: problem") where problem is one of
 ///   "no such file", "is a directory", "cannot open (<strerror>)", "empty file",
 ///   "not an audio file libsndfile can read (<sf_strerror>)", "no audio frames",

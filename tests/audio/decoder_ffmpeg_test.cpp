@@ -1,0 +1,157 @@
+// The Decoder reads what libsndfile cannot through FFmpeg (av_decoder.hpp):
+// an M4A is music like a WAV, from a file or a pipe, and what is not audio
+// keeps libsndfile's message. AvDecoder's own cases are av_decoder_test.cpp.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <csignal>
+#include <fcntl.h>
+#include <fstream>
+#include <iterator>
+#include <thread>
+#include <unistd.h>
+
+#include "audio/sndfile_fixture.hpp"
+#include "robodance/audio/decoder.hpp"
+#include "robodance/util/warning.hpp"
+#include "support/test_support.hpp"
+
+namespace robodance {
+namespace {
+
+constexpr int kRate = 44100;
+
+bool have_ffmpeg() {
+  static const bool have = test::run_command("command -v ffmpeg").status == 0;
+  return have;
+}
+#define REQUIRE_FFMPEG() \
+  if (!have_ffmpeg()) GTEST_SKIP() << "the ffmpeg command is absent (Debian: apt install ffmpeg)"
+
+std::string q(const std::string& s) { return "'" + s + "'"; }
+
+// ffmpeg -i IN OPTIONS OUT; "" on success.
+std::string convert(const std::string& in, const std::string& options, const std::string& out) {
+  const auto r = test::run_command("ffmpeg -loglevel error -nostdin -y -i " + q(in) + " " + options + " " + q(out));
+  return r.status == 0 ? "" : "ffmpeg failed: " + r.err;
+}
+
+std::string bytes_of(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+std::vector<float> decode_all(const std::string& path, audio::Info* info = nullptr) {
+  audio::Decoder dec(path);
+  if (info) *info = dec.info();
+  std::vector<float> all, block;
+  while (dec.read(block, 4096) > 0) all.insert(all.end(), block.begin(), block.end());
+  return all;
+}
+
+// 3 s of stereo music-like signal: a sine left, a click track right.
+std::string write_source(const test::TempDir& d) {
+  const std::string wav = d.file("source.wav");
+  audio::write_wav(wav, test::interleave({test::sine(440.0, 0.5, 3.0, kRate), test::click_track(120.0, 3.0, kRate, 0.25)}),
+                   kRate, 2, true);
+  return wav;
+}
+
+TEST(DecoderFfmpeg, AnAlacM4aReadsAsTheWavItWasMadeFrom) {
+  REQUIRE_FFMPEG();
+  test::TempDir d;
+  const std::string wav = write_source(d), m4a = d.file("song.m4a");
+  ASSERT_EQ(convert(wav, "-c:a alac", m4a), "");
+  audio::Info info;
+  const auto got = decode_all(m4a, &info);
+  EXPECT_EQ(got, decode_all(wav));  // lossless: bit for bit
+  EXPECT_EQ(info.format, "m4a");
+  EXPECT_EQ(info.encoding, "alac");
+  EXPECT_EQ(info.sample_rate, kRate);
+  EXPECT_EQ(info.channels, 2);
+  EXPECT_EQ(info.frames, 3 * kRate);
+  EXPECT_EQ(info.path, m4a);
+  // and the analysis stream takes it like any file
+  EXPECT_EQ(audio::load_mono(m4a, kRate), audio::load_mono(wav, kRate));
+}
+
+// ffmpeg writes an M4A's index (moov) after the audio: a reader must seek to
+// it, which the spool makes possible on a pipe.
+TEST(DecoderFfmpeg, AnM4aOnAPipeReadsAsTheFile) {
+  REQUIRE_FFMPEG();
+  test::TempDir d;
+  const std::string wav = write_source(d), m4a = d.file("song.m4a"), fifo = d.file("music.fifo");
+  ASSERT_EQ(convert(wav, "-c:a aac -b:a 128k", m4a), "");
+  const std::string bytes = bytes_of(m4a);
+  ASSERT_GT(bytes.find("moov"), bytes.find("mdat"));  // the index at the end
+  const auto want = decode_all(m4a);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::signal(SIGPIPE, SIG_IGN);
+  std::thread writer([&] {
+    const int fd = ::open(fifo.c_str(), O_WRONLY | O_CLOEXEC);
+    for (std::size_t done = 0; fd >= 0 && done < bytes.size();) {
+      const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+      if (n <= 0) break;
+      done += std::size_t(n);
+    }
+    if (fd >= 0) ::close(fd);
+  });
+  audio::Info info;
+  const auto got = decode_all(fifo, &info);
+  writer.join();
+  EXPECT_EQ(got, want);
+  EXPECT_EQ(info.format, "m4a");
+  EXPECT_EQ(info.encoding, "aac");
+}
+
+TEST(DecoderFfmpeg, AVideosAudioIsTheMusicAndAVideoWithoutAudioSaysSo) {
+  REQUIRE_FFMPEG();
+  test::TempDir d;
+  const std::string wav = write_source(d), with = d.file("clip.mp4"), without = d.file("silent.mp4");
+  const auto r = test::run_command("ffmpeg -loglevel error -nostdin -y -f lavfi -i testsrc=duration=3:size=160x120 -i " +
+                                   q(wav) + " -shortest -c:v mpeg4 -c:a aac " + q(with));
+  ASSERT_EQ(r.status, 0) << r.err;
+  audio::Info info;
+  const auto got = decode_all(with, &info);
+  EXPECT_EQ(info.channels, 2);
+  EXPECT_NEAR(double(got.size()) / 2 / kRate, 3.0, 0.05);
+  ASSERT_EQ(test::run_command("ffmpeg -loglevel error -nostdin -y -f lavfi -i testsrc=duration=1:size=160x120 -c:v mpeg4 " +
+                              q(without)).status, 0);
+  EXPECT_EQ(test::error_of([&] { audio::Decoder dec(without); }), without + ": no audio stream");
+}
+
+// What neither reads keeps the message it had: FFmpeg is asked only when its
+// probe recognises a container it may read.
+TEST(DecoderFfmpeg, WhatIsNotAudioKeepsLibsndfilesMessage) {
+  test::TempDir d;
+  const std::string text = d.file("notes.m4a"), noise = d.file("noise.webm");
+  test::write_bytes(text, "these are not the songs you are looking for\n");
+  test::write_bytes(noise, test::random_bytes(100000, 11));
+  for (const std::string& f : {text, noise})
+    EXPECT_EQ(test::error_of([&] { audio::Decoder dec(f); }),
+              f + ": not an audio file libsndfile can read (Format not recognised.)");
+}
+
+TEST(DecoderFfmpeg, AnM4aCutInHalfSaysSoAndReadsWhatIsThere) {
+  REQUIRE_FFMPEG();
+  test::TempDir d;
+  const std::string wav = write_source(d), m4a = d.file("song.m4a"), cut = d.file("cut.m4a");
+  ASSERT_EQ(convert(wav, "-c:a aac -movflags +faststart", m4a), "");
+  const std::string bytes = bytes_of(m4a);
+  test::write_bytes(cut, bytes.substr(0, bytes.size() / 2));
+  std::vector<std::string> warnings;
+  const auto previous = util::set_warning_sink([&](std::string_view w) { warnings.emplace_back(w); });
+  std::vector<float> got;
+  const std::string error = test::error_of([&] { got = decode_all(cut); });
+  util::set_warning_sink(previous);
+  EXPECT_EQ(error, "");
+  EXPECT_GT(got.size(), std::size_t(kRate));  // about half of the 3 s
+  EXPECT_LT(got.size(), std::size_t(3 * kRate * 2));
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0].rfind(cut + ": ", 0), 0u) << warnings[0];
+  EXPECT_TRUE(warnings[0].find("truncated") != std::string::npos || warnings[0].find("damaged") != std::string::npos)
+      << warnings[0];
+}
+
+}  // namespace
+}  // namespace robodance

@@ -23,6 +23,12 @@ sox -n -r 8000 -b 16 "$a/tone.flac" synth 0.05 sine 440   # ffmpeg pads FLAC to 
 ff -f lavfi -i "$(tone 0.05 8000)" -c:a libvorbis -q:a 0 "$a/tone.ogg"
 ff -f lavfi -i "$(tone 0.05 48000)" -c:a libopus -b:a 6k "$a/tone.opus"
 ff -f lavfi -i "$(tone 0.1 8000)" -c:a libmp3lame -b:a 8k "$a/tone.mp3"
+# What FFmpeg reads for the decoder (src/audio/av_decoder.hpp).
+ff -f lavfi -i "$(tone 0.05 8000)" -c:a aac -b:a 8k "$a/tone.m4a"
+ff -f lavfi -i "$(tone 0.02 8000)" -c:a alac "$a/alac.m4a"
+ff -f lavfi -i "$(tone 0.05 48000)" -c:a libopus -b:a 6k "$a/tone.webm"
+ff -f lavfi -i "$(tone 0.5 8000)" -c:a wmav2 -b:a 32k "$a/tone.wma"  # shorter: WMA drops it all
+ff -f lavfi -i "$(tone 0.3 32000)" -c:a ac3 -b:a 32k "$a/tone.ac3"  # raw AC-3: a few frames in sync to probe
 # A WAV whose header promises more than it holds (the truncation warning).
 head -c 100 "$a/pcm16.wav" >"$a/truncated.wav"
 

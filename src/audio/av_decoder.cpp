@@ -167,6 +167,7 @@ struct AvDecoder::Impl {
   std::size_t taken = 0;
 
   int damaged = 0, failures_in_a_row = 0;
+  int largest_frame = 0;  // decoded frames per packet, where the codec does not say
   std::int64_t silenced = 0;
   bool flushed = false, finished = false;
 
@@ -371,6 +372,7 @@ void AvDecoder::Impl::note_failure() {
 
 bool AvDecoder::Impl::convert(const AVFrame& f) {
   if (f.nb_samples <= 0) return true;
+  largest_frame = std::max(largest_frame, f.nb_samples);
   if (!configure_swr(f)) return false;
   // Concealed by the decoder: it has audio, of doubtful truth.
   if ((f.flags & AV_FRAME_FLAG_CORRUPT) || f.decode_error_flags) ++damaged;
@@ -431,6 +433,10 @@ std::string AvDecoder::format() const { return impl_->format; }
 std::string AvDecoder::encoding() const { return impl_->encoding; }
 std::size_t AvDecoder::read(std::span<float> interleaved) { return impl_->take(interleaved); }
 int AvDecoder::damaged_packets() const { return impl_->damaged; }
+bool AvDecoder::length_is_known() const {
+  return impl_->frames > 0 && impl_->fmt->duration_estimation_method != AVFMT_DURATION_FROM_BITRATE;
+}
+int AvDecoder::codec_frame_frames() const { return std::max(impl_->codec->frame_size, impl_->largest_frame); }
 std::int64_t AvDecoder::silenced_frames() const { return impl_->silenced; }
 
 bool av_decoder_available() noexcept { return true; }

@@ -61,6 +61,13 @@ class AvDecoder {
   /// Packets the decoder rejected, frames it flagged as concealed, and a read
   /// error that ended the stream early: for the warning the caller prints.
   int damaged_packets() const;
+  /// Whether frames() is the container's or the stream's own duration, not
+  /// FFmpeg's guess from the bit rate (a raw ADTS or AC-3 stream's).
+  bool length_is_known() const;
+  /// The codec's frames per packet (AAC 1024, AC-3 1536), or where it does
+  /// not say (WMA) the most one packet has decoded to so far: an encoder may
+  /// drop or pad up to about one at the end. 0 before any is decoded.
+  int codec_frame_frames() const;
   /// The frames of silence read() handed out for rejected packets, so that
   /// the caller can tell how much of the length is not the file's audio
   /// (a file whose every packet is garbage reads as silence of its length).

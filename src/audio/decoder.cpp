@@ -346,6 +346,12 @@ struct Decoder::Impl {
     return n;
   }
 
+  // An encoder drops or pads up to about a packet at the end (WMA at 8 kHz:
+  // 2048 frames, 0.26 s), more than a WAV's tolerance.
+  double av_length_tolerance() const {
+    return std::max(kLengthToleranceS * info.sample_rate, 2.0 * av->codec_frame_frames());
+  }
+
   // The file's own length is an estimate here (AAC decodes up to a frame
   // past it), so only what is missing is judged, as for libsndfile's files.
   void finish_av() {
@@ -353,7 +359,7 @@ struct Decoder::Impl {
     const int rate = info.sample_rate;
     const std::int64_t silence = av->silenced_frames(), audio = position - silence;
     if (audio <= 0) fail(silence > 0 ? "damaged: none of its audio decodes" : "no audio frames");
-    if (!length_unknown && double(position) < kMinHeldFraction * double(info.frames))
+    if (av->length_is_known() && double(position) < kMinHeldFraction * double(info.frames))
       fail("truncated: only " + seconds(position, rate) + " s of the " + seconds(info.frames, rate) +
            " s of audio the file promises can be read");
     if (double(silence) > kMaxMissingFraction * double(position))
@@ -362,7 +368,7 @@ struct Decoder::Impl {
     if (av->damaged_packets() > 0)
       util::warn(info.path + ": damaged: the decoder skipped " + std::to_string(av->damaged_packets()) +
                  " unreadable packets (" + seconds(silence, rate) + " s of silence in their place); analysing the rest");
-    else if (!length_unknown && double(info.frames - position) > kLengthToleranceS * rate)
+    else if (av->length_is_known() && double(info.frames - position) > av_length_tolerance())
       util::warn(info.path + ": truncated: the file promises " + seconds(info.frames, rate) + " s of audio, " +
                  seconds(position, rate) + " s decode; analysing that");
   }

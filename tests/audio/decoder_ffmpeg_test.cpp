@@ -153,5 +153,31 @@ TEST(DecoderFfmpeg, AnM4aCutInHalfSaysSoAndReadsWhatIsThere) {
       << warnings[0];
 }
 
+// An encoder drops or pads up to a packet at the end (WMA at 8 kHz: 512
+// frames, 64 ms, beyond a WAV's 50 ms tolerance): not a cut file.
+TEST(DecoderFfmpeg, AnEncodersLastPacketIsNotATruncation) {
+  REQUIRE_FFMPEG();
+  test::TempDir d;
+  const std::string wav = d.file("tone.wav"), wma = d.file("tone.wma"), webm = d.file("song.webm"),
+                    cut = d.file("cut.webm");
+  audio::write_wav(wav, test::sine(440.0, 0.5, 0.5, 8000), 8000, 1, true);
+  ASSERT_EQ(convert(wav, "-c:a wmav2 -b:a 32k", wma), "");
+  std::vector<std::string> warnings;
+  const auto previous = util::set_warning_sink([&](std::string_view w) { warnings.emplace_back(w); });
+  audio::Info info;
+  const auto got = decode_all(wma, &info);
+  EXPECT_LT(got.size(), std::size_t(info.frames));  // it is short: the case this is about
+  EXPECT_TRUE(warnings.empty()) << warnings.front();
+  // while a WebM cut to 40 % is said to be short
+  ASSERT_EQ(convert(write_source(d), "-c:a libopus", webm), "");
+  const std::string bytes = bytes_of(webm);
+  test::write_bytes(cut, bytes.substr(0, bytes.size() * 2 / 5));
+  const auto part = decode_all(cut);
+  util::set_warning_sink(previous);
+  EXPECT_LT(part.size(), std::size_t(2 * 48000 * 2));
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0].rfind(cut + ": truncated: the file promises 3.0 s of audio, ", 0), 0u) << warnings[0];
+}
+
 }  // namespace
 }  // namespace robodance

@@ -13,9 +13,11 @@ extern "C" {
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <new>
+#include <optional>
 #include <string_view>
 #include <system_error>
 #include <utility>
@@ -60,6 +62,13 @@ constexpr int kMaxFailuresInARow = 1000;
 // A rejected packet or frame is replaced by silence only up to this long:
 // its duration field is as suspect as its data.
 constexpr int kMaxGapSeconds = 1;
+
+// A demuxer that skipped damaged bytes resumes at a later timestamp. A jump
+// beyond the jitter of container timestamps (Matroska rounds them to the
+// millisecond) is a hole, filled with silence up to a minute; a longer jump
+// is more likely a garbage timestamp than a minute of lost audio.
+constexpr double kMinTimestampGapS = 0.1;
+constexpr int kMaxTimestampGapSeconds = 60;
 
 // FFmpeg logs to stderr by default; the library's messages are its own
 // one-line errors and warnings. The level is process-wide, so set it once.
@@ -168,6 +177,8 @@ struct AvDecoder::Impl {
 
   int damaged = 0, failures_in_a_row = 0;
   int largest_frame = 0;  // decoded frames per packet, where the codec does not say
+  std::int64_t produced = 0;               // frames converted or silenced so far
+  std::optional<std::int64_t> ts_origin;   // the stream's timestamp of frame 0, in frames
   std::int64_t silenced = 0;
   bool flushed = false, finished = false;
 
@@ -191,7 +202,8 @@ struct AvDecoder::Impl {
   std::size_t take(std::span<float> out);
   void refill();
   void feed();
-  void fill_silence(std::int64_t n);
+  void fill_silence(std::int64_t n, std::int64_t max_frames);
+  void fill_timestamp_gap(const AVFrame& f);
   void note_failure();
   bool convert(const AVFrame& f);
   bool configure_swr(const AVFrame& f);
@@ -321,10 +333,11 @@ void AvDecoder::Impl::refill() {
     } else if (r < 0) {
       note_failure();
     } else {
+      fill_timestamp_gap(*frame);
       if (convert(*frame)) {
         failures_in_a_row = 0;
       } else {
-        fill_silence(av_rescale(frame->nb_samples, rate, std::max(frame->sample_rate, 1)));
+        fill_silence(av_rescale(frame->nb_samples, rate, std::max(frame->sample_rate, 1)), kMaxGapSeconds * rate);
         note_failure();
       }
       av_frame_unref(frame.get());
@@ -343,7 +356,8 @@ void AvDecoder::Impl::feed() {
       flushed = true;
       return;
     }
-    if (packet->stream_index != stream->index) {
+    // An empty packet would be taken for the flush, ending the stream early.
+    if (packet->stream_index != stream->index || packet->size == 0) {
       av_packet_unref(packet.get());
       continue;
     }
@@ -352,17 +366,38 @@ void AvDecoder::Impl::feed() {
       av_packet_unref(packet.get());
       return;
     }
-    if (packet->duration > 0) fill_silence(av_rescale_q(packet->duration, stream->time_base, {1, rate}));
+    if (packet->duration > 0)
+      fill_silence(av_rescale_q(packet->duration, stream->time_base, {1, rate}), kMaxGapSeconds * rate);
     av_packet_unref(packet.get());
     note_failure();
   }
 }
 
 // In place of audio that could not be decoded, so that what follows keeps its time.
-void AvDecoder::Impl::fill_silence(std::int64_t n) {
-  if (n <= 0 || n > std::int64_t(kMaxGapSeconds) * rate) return;
+void AvDecoder::Impl::fill_silence(std::int64_t n, std::int64_t max_frames) {
+  if (n <= 0 || n > max_frames) return;
   pending.resize(pending.size() + std::size_t(n) * std::size_t(channels), 0.0f);
   silenced += n;
+  produced += n;
+}
+
+void AvDecoder::Impl::fill_timestamp_gap(const AVFrame& f) {
+  if (f.best_effort_timestamp == AV_NOPTS_VALUE) return;
+  const std::int64_t at = av_rescale_q(f.best_effort_timestamp, stream->time_base, {1, rate});
+  if (!ts_origin) {
+    ts_origin = at - produced;
+    return;
+  }
+  const std::int64_t gap = at - *ts_origin - produced;
+  if (std::abs(double(gap)) <= kMinTimestampGapS * rate) return;
+  if (gap > 0 && gap <= std::int64_t(kMaxTimestampGapSeconds) * rate) {
+    ++damaged;
+    fill_silence(gap, gap);
+    return;
+  }
+  // A jump back, or too far ahead to be a hole: timed from here on.
+  if (gap > 0) ++damaged;
+  *ts_origin += gap;
 }
 
 void AvDecoder::Impl::note_failure() {
@@ -420,6 +455,7 @@ void AvDecoder::Impl::append(const std::uint8_t* const* in, int in_samples) {
   std::uint8_t* out[] = {reinterpret_cast<std::uint8_t*>(pending.data() + at)};
   const int got = swr_convert(swr.get(), out, room, const_cast<const std::uint8_t**>(in), in_samples);
   pending.resize(at + std::size_t(std::max(got, 0)) * channels);
+  produced += std::max(got, 0);
 }
 
 AvDecoder::AvDecoder(const std::string& open_path, const std::string& name)

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -77,6 +78,9 @@ void check_is_readable_file(const std::string& path, const std::string& name) {
   const fs::file_status st = fs::status(path, ec);
   if (!fs::exists(st)) throw Error(name, "no such file");
   if (fs::is_directory(st)) throw Error(name, "is a directory");
+  // Opening a FIFO to try it would take its writer's first open and leave
+  // the pipe without a reader (the writer's data lost); sf_open opens it once.
+  if (fs::is_fifo(st)) return;
   if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
     std::fclose(f);
   } else {
@@ -85,9 +89,29 @@ void check_is_readable_file(const std::string& path, const std::string& name) {
   if (fs::is_regular_file(st) && fs::file_size(path, ec) == 0 && !ec) throw Error(name, "empty file");
 }
 
-// libsndfile's recognition of the start of a pipe: an input no decoder
-// reads is refused after its first MiB, not after 4 GiB.
+// The containers libsndfile reads most, by their first bytes: a pipe that
+// starts as one is read whole and judged whole, as a file is. Its first MiB
+// alone may hold no audio (a FLAC's cover picture, an MP3's ID3 tag, a WAV's
+// JUNK chunk) or a chunk running past it (which riff_check would call a fault).
+bool starts_as_libsndfile_audio(const std::string& partial) {
+  std::array<unsigned char, 4> b{};
+  std::FILE* f = std::fopen(partial.c_str(), "rb");
+  if (!f) return false;
+  const std::size_t got = std::fread(b.data(), 1, b.size(), f);
+  std::fclose(f);
+  if (got < b.size()) return false;
+  const std::string_view magic(reinterpret_cast<const char*>(b.data()), b.size());
+  for (std::string_view m : {"RIFF", "RIFX", "RF64", "BW64", "FORM", "fLaC", "OggS", ".snd", "dns.", "caff", "riff"})
+    if (magic == m) return true;
+  if (magic.starts_with("ID3")) return true;
+  // an MPEG audio frame's sync (11 bits) with a layer that is not "reserved"
+  return b[0] == 0xFF && (b[1] & 0xE0) == 0xE0 && ((b[1] >> 1) & 3) != 0;
+}
+
+// Whether the start of a pipe is audio: an input no decoder reads is refused
+// after its first MiB, not after 4 GiB.
 void check_spool_head(const std::string& partial, const std::string& name) {
+  if (starts_as_libsndfile_audio(partial) || detail::av_recognises(partial)) return;
   SF_INFO sfi{};
   SNDFILE* f = nullptr;
   std::string reason;
@@ -100,7 +124,6 @@ void check_spool_head(const std::string& partial, const std::string& name) {
     sf_close(f);
     return;
   }
-  if (detail::av_recognises(partial)) return;
   throw Error(name, "not an audio file libsndfile can read (" + reason + ")");
 }
 
@@ -109,6 +132,8 @@ void check_spool_head(const std::string& partial, const std::string& name) {
 // device here would take bytes sf_open needs.
 template <class Look>
 auto look_at_regular_file(const std::string& path, Look look) -> std::optional<decltype(look(detail::ReadAt{}, 0))> {
+  struct stat first {};
+  if (::stat(path.c_str(), &first) != 0 || !S_ISREG(first.st_mode)) return std::nullopt;  // never open a FIFO here
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) return std::nullopt;  // sf_open gives the reason
   struct stat sb {};
@@ -235,7 +260,8 @@ struct Decoder::Impl {
 
   // Standard input ("-") or a pipe is read into a spool first (spool.hpp);
   // standard input redirected from a file is that file.
-  std::string source_of(const std::string& path) {
+  std::string source_of(const std::string& path, PipeReading pipes) {
+    if (pipes == PipeReading::stream) return path;
     if (path == "-") {
       if (::isatty(STDIN_FILENO))
         throw Error(info.path, "a terminal, not music: pipe or redirect the music in (robodance beats - < song.wav)");
@@ -249,9 +275,9 @@ struct Decoder::Impl {
     return spool->path();
   }
 
-  explicit Impl(const std::string& path) {
+  Impl(const std::string& path, PipeReading pipes) {
     info.path = path == "-" ? "stdin" : path;
-    source = source_of(path);
+    source = source_of(path, pipes);
     check_is_readable_file(source, info.path);
     check_chunk_layout(source, info.path);
     SF_INFO sfi{};
@@ -264,7 +290,7 @@ struct Decoder::Impl {
       // libsndfile's last open error, read under the same lock, so it is this file's.
       if (!file) reason = sf_strerror(nullptr);
     }
-    if (!file && detail::av_recognises(source)) {
+    if (std::error_code ec; !file && (spool || fs::is_regular_file(source, ec)) && detail::av_recognises(source)) {
       open_av();
       return;
     }
@@ -358,16 +384,19 @@ struct Decoder::Impl {
     ended = true;
     const int rate = info.sample_rate;
     const std::int64_t silence = av->silenced_frames(), audio = position - silence;
-    if (audio <= 0) fail(silence > 0 ? "damaged: none of its audio decodes" : "no audio frames");
+    if (audio <= 0) fail(silence > 0 || av->damaged_packets() > 0 ? "damaged: none of its audio decodes" : "no audio frames");
     if (av->length_is_known() && double(position) < kMinHeldFraction * double(info.frames))
       fail("truncated: only " + seconds(position, rate) + " s of the " + seconds(info.frames, rate) +
            " s of audio the file promises can be read");
     if (double(silence) > kMaxMissingFraction * double(position))
       fail("damaged: " + seconds(silence, rate) + " s of its " + seconds(position, rate) +
            " s cannot be decoded; too little is left to analyse");
-    if (av->damaged_packets() > 0)
-      util::warn(info.path + ": damaged: the decoder skipped " + std::to_string(av->damaged_packets()) +
-                 " unreadable packets (" + seconds(silence, rate) + " s of silence in their place); analysing the rest");
+    if (const int n = av->damaged_packets(); n > 0)
+      util::warn(info.path + ": damaged: the decoder skipped unreadable data (" + std::to_string(n) +
+                 (n == 1 ? " packet or hole" : " packets or holes") +
+                 (silence > 0 ? ", " + seconds(silence, rate) + " s of silence in place of it"
+                              : ", of a length it cannot tell") +
+                 "); analysing the rest");
     else if (av->length_is_known() && double(info.frames - position) > av_length_tolerance())
       util::warn(info.path + ": truncated: the file promises " + seconds(info.frames, rate) + " s of audio, " +
                  seconds(position, rate) + " s decode; analysing that");
@@ -591,7 +620,7 @@ struct Decoder::Impl {
   }
 };
 
-Decoder::Decoder(const std::string& path) : impl_(std::make_unique<Impl>(path)) {}
+Decoder::Decoder(const std::string& path, PipeReading pipes) : impl_(std::make_unique<Impl>(path, pipes)) {}
 Decoder::~Decoder() = default;
 Decoder::Decoder(Decoder&&) noexcept = default;
 Decoder& Decoder::operator=(Decoder&&) noexcept = default;

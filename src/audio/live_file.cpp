@@ -86,7 +86,8 @@ class FilePlayer final : public PushSource {
 std::unique_ptr<LiveSource> open_file_at_speed(const std::string& path, double speed, const LiveConfig& cfg) {
   if (!(speed >= 0.0) || speed > 1000.0)
     util::field_error(path, "playback speed", "0 (as fast as possible) or in (0, 1000]", speed);
-  return std::make_unique<FilePlayer>(Decoder(path), speed, cfg);
+  // A FIFO is played as it arrives, not spooled whole first.
+  return std::make_unique<FilePlayer>(Decoder(path, PipeReading::stream), speed, cfg);
 }
 
 }  // namespace robodance::audio

@@ -30,6 +30,14 @@ bool have_ffmpeg() {
 
 std::string q(const std::string& s) { return "'" + s + "'"; }
 
+// The warnings said while it lives; the sink before it is put back however
+// the test leaves (an ASSERT returns early).
+struct Warnings {
+  std::vector<std::string> said;
+  util::WarningSink previous = util::set_warning_sink([this](std::string_view w) { said.emplace_back(w); });
+  ~Warnings() { util::set_warning_sink(previous); }
+};
+
 // ffmpeg -i IN OPTIONS OUT; "" on success.
 std::string convert(const std::string& in, const std::string& options, const std::string& out) {
   const auto r = test::run_command("ffmpeg -loglevel error -nostdin -y -i " + q(in) + " " + options + " " + q(out));
@@ -139,11 +147,10 @@ TEST(DecoderFfmpeg, AnM4aCutInHalfSaysSoAndReadsWhatIsThere) {
   ASSERT_EQ(convert(wav, "-c:a aac -movflags +faststart", m4a), "");
   const std::string bytes = bytes_of(m4a);
   test::write_bytes(cut, bytes.substr(0, bytes.size() / 2));
-  std::vector<std::string> warnings;
-  const auto previous = util::set_warning_sink([&](std::string_view w) { warnings.emplace_back(w); });
+  Warnings w;
   std::vector<float> got;
   const std::string error = test::error_of([&] { got = decode_all(cut); });
-  util::set_warning_sink(previous);
+  const auto& warnings = w.said;
   EXPECT_EQ(error, "");
   EXPECT_GT(got.size(), std::size_t(kRate));  // about half of the 3 s
   EXPECT_LT(got.size(), std::size_t(3 * kRate * 2));
@@ -162,8 +169,8 @@ TEST(DecoderFfmpeg, AnEncodersLastPacketIsNotATruncation) {
                     cut = d.file("cut.webm");
   audio::write_wav(wav, test::sine(440.0, 0.5, 0.5, 8000), 8000, 1, true);
   ASSERT_EQ(convert(wav, "-c:a wmav2 -b:a 32k", wma), "");
-  std::vector<std::string> warnings;
-  const auto previous = util::set_warning_sink([&](std::string_view w) { warnings.emplace_back(w); });
+  Warnings w;
+  const auto& warnings = w.said;
   audio::Info info;
   const auto got = decode_all(wma, &info);
   EXPECT_LT(got.size(), std::size_t(info.frames));  // it is short: the case this is about
@@ -173,10 +180,41 @@ TEST(DecoderFfmpeg, AnEncodersLastPacketIsNotATruncation) {
   const std::string bytes = bytes_of(webm);
   test::write_bytes(cut, bytes.substr(0, bytes.size() * 2 / 5));
   const auto part = decode_all(cut);
-  util::set_warning_sink(previous);
   EXPECT_LT(part.size(), std::size_t(2 * 48000 * 2));
   ASSERT_EQ(warnings.size(), 1u);
   EXPECT_EQ(warnings[0].rfind(cut + ": truncated: the file promises 3.0 s of audio, ", 0), 0u) << warnings[0];
+}
+
+// Garbage over 30 % of a WebM's bytes: the demuxer resumes seconds later, and
+// the hole comes out as silence, so the clicks after it keep their times.
+TEST(DecoderFfmpeg, AHoleInAWebmIsSilenceAndWhatFollowsKeepsItsTime) {
+  REQUIRE_FFMPEG();
+  test::TempDir d;
+  const std::string wav = d.file("clicks.wav"), webm = d.file("clicks.webm"), holed = d.file("holed.webm");
+  const auto clicks = test::click_track(120.0, 20.0, 48000, 0.0);
+  audio::write_wav(wav, clicks, 48000, 1, true);
+  ASSERT_EQ(convert(wav, "-c:a libopus -b:a 64k", webm), "");
+  std::string bytes = bytes_of(webm);
+  const std::string garbage = test::random_bytes(bytes.size() * 3 / 10, 5);
+  bytes.replace(bytes.size() / 10, garbage.size(), garbage);
+  test::write_bytes(holed, bytes);
+  Warnings w;
+  audio::Info info;
+  const auto got = decode_all(holed, &info);
+  ASSERT_EQ(info.channels, 1);
+  EXPECT_NEAR(double(got.size()) / 48000, 20.0, 0.5);
+  ASSERT_EQ(w.said.size(), 1u);
+  EXPECT_EQ(w.said[0].rfind(holed + ": damaged: the decoder skipped unreadable data (", 0), 0u) << w.said[0];
+  // The clicks of the last 4 s (every 0.5 s) begin where they were put.
+  int found = 0;
+  for (double t = 16.0; t < 19.9; t += 0.5) {
+    const long at = std::lround(t * 48000);
+    long first = -1;
+    for (long n = at - 960; n < at + 960 && first < 0; ++n)  // +-20 ms
+      if (n >= 0 && std::size_t(n) < got.size() && std::abs(got[std::size_t(n)]) > 0.2f) first = n;
+    if (first >= 0 && std::abs(first - at) <= 96) ++found;  // within 2 ms (the codec's pre-echo is far quieter)
+  }
+  EXPECT_EQ(found, 8);
 }
 
 }  // namespace

@@ -7,15 +7,18 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <thread>
 
 #include "audio/sndfile_fixture.hpp"
 #include "robodance/audio/decoder.hpp"
+#include "robodance/audio/live_input.hpp"
 #include "spool.hpp"
 #include "support/test_support.hpp"
 
@@ -31,8 +34,15 @@ class FifoWriter {
   FifoWriter(const std::string& fifo, std::string bytes) : bytes_(std::move(bytes)) {
     std::signal(SIGPIPE, SIG_IGN);  // a reader that stops early: EPIPE, not the test's end
     thread_ = std::thread([this, fifo] {
-      const int fd = ::open(fifo.c_str(), O_WRONLY | O_CLOEXEC);
+      // Non-blocking until a reader comes (ENXIO before), for at most 60 s:
+      // code that never opens the pipe fails the test, it does not hang it.
+      int fd = -1;
+      for (int tries = 0; fd < 0 && tries < 6000; ++tries) {
+        fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);
+        if (fd < 0) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
       if (fd < 0) return;
+      ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
       while (written_ < bytes_.size()) {
         const ssize_t n = ::write(fd, bytes_.data() + written_, std::min<std::size_t>(bytes_.size() - written_, 65536));
         if (n <= 0) break;
@@ -51,6 +61,19 @@ class FifoWriter {
   std::string bytes_;
   std::atomic<std::size_t> written_{0};
   std::thread thread_;
+};
+
+// TMPDIR set for a scope, put back however the test leaves it.
+struct TmpdirIs {
+  std::optional<std::string> old;
+  explicit TmpdirIs(const std::string& dir) {
+    if (const char* t = std::getenv("TMPDIR")) old = t;
+    ::setenv("TMPDIR", dir.c_str(), 1);
+  }
+  ~TmpdirIs() {
+    if (old) ::setenv("TMPDIR", old->c_str(), 1);
+    else ::unsetenv("TMPDIR");
+  }
 };
 
 std::string slurp(const std::string& path) {
@@ -141,9 +164,7 @@ TEST(Spool, ItsPathReadsTheWholeInputFromTheStartEachTimeAndLeavesNoFile) {
   const std::string fifo = make_fifo(d);
   const std::string bytes = test::random_bytes(300000, 3);
   FifoWriter writer(fifo, bytes);
-  const char* old = std::getenv("TMPDIR");
-  const std::string saved = old ? old : "";
-  ::setenv("TMPDIR", tmp.path().c_str(), 1);
+  const TmpdirIs in_tmp(tmp.path().string());
   std::string judged_on;
   {
     audio::detail::Spool s(fifo, "song", [&](const std::string& p) { judged_on = slurp(p); });
@@ -153,20 +174,111 @@ TEST(Spool, ItsPathReadsTheWholeInputFromTheStartEachTimeAndLeavesNoFile) {
     EXPECT_EQ(slurp(s.path()), bytes);  // opened anew: from the start again (the decoder's resync reopens)
     EXPECT_TRUE(std::filesystem::is_empty(tmp.path()));  // unlinked from the start
   }
-  if (old) ::setenv("TMPDIR", saved.c_str(), 1); else ::unsetenv("TMPDIR");
 }
 
 TEST(Spool, AFolderItCannotWriteToIsNamed) {
   test::TempDir d;
   const std::string fifo = make_fifo(d);
   FifoWriter writer(fifo, "RIFF");
-  const char* old = std::getenv("TMPDIR");
-  const std::string saved = old ? old : "";
   const std::string missing = d.file("no-such-folder");
-  ::setenv("TMPDIR", missing.c_str(), 1);
+  const TmpdirIs in_missing(missing);
   EXPECT_EQ(test::error_of([&] { audio::detail::Spool s(fifo, "song", [](const std::string&) {}); }),
             "song: cannot keep the pipe's audio in a temporary file in " + missing + " (No such file or directory)");
-  if (old) ::setenv("TMPDIR", saved.c_str(), 1); else ::unsetenv("TMPDIR");
+}
+
+// The first MiB of a pipe may hold no audio at all: a WAV's JUNK chunk, an
+// MP3's ID3 tag (a cover picture). Such a start is read whole and judged
+// whole, as the file is.
+std::string wav_with_junk(const test::TempDir& d, std::size_t junk_bytes) {
+  const std::string plain = d.file("plain.wav");
+  test::sf_write_file(plain, test::sine(440.0, 0.5, 1.0, kRate), kRate, 1, SF_FORMAT_WAV | SF_FORMAT_PCM_16);
+  const std::string b = slurp(plain);
+  const std::size_t fmt_end = 12 + 8 + 16;  // RIFF header, then "fmt " and its 16 bytes, as libsndfile writes them
+  if (b.compare(12, 4, "fmt ") != 0) throw std::runtime_error("unexpected WAV layout");
+  auto le32 = [](std::uint32_t v) { return std::string{char(v), char(v >> 8), char(v >> 16), char(v >> 24)}; };
+  std::string out = b.substr(0, fmt_end) + "JUNK" + le32(std::uint32_t(junk_bytes)) + std::string(junk_bytes, '\0') +
+                    b.substr(fmt_end);
+  out.replace(4, 4, le32(std::uint32_t(out.size() - 8)));
+  return out;
+}
+
+TEST(PipeInput, AStartWithoutAudioInItsFirstMegabyteIsReadWhole) {
+  test::TempDir d;
+  std::vector<std::string> inputs{wav_with_junk(d, std::size_t(2) << 20)};
+  if (test::sf_can_write(SF_FORMAT_MPEG | SF_FORMAT_MPEG_LAYER_III, kRate, 1)) {
+    const std::string mp3 = d.file("plain.mp3");
+    test::sf_write_file(mp3, test::sine(440.0, 0.5, 1.0, kRate), kRate, 1, SF_FORMAT_MPEG | SF_FORMAT_MPEG_LAYER_III);
+    // ID3v2.3 with 2 MiB of padding: a syncsafe size, 7 bits a byte
+    const std::uint32_t n = 2u << 20;
+    const std::string tag = std::string("ID3\x03\x00\x00", 6) + char((n >> 21) & 0x7F) + char((n >> 14) & 0x7F) +
+                            char((n >> 7) & 0x7F) + char(n & 0x7F) + std::string(n, '\0');
+    inputs.push_back(tag + slurp(mp3));
+  }
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    const std::string file = d.file("input" + std::to_string(i)), fifo = d.file("fifo" + std::to_string(i));
+    test::write_bytes(file, inputs[i]);
+    const auto want = decode_all(file);
+    ASSERT_GT(want.size(), std::size_t(kRate / 2)) << i;
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    FifoWriter writer(fifo, inputs[i]);
+    std::vector<float> got;
+    EXPECT_EQ(test::error_of([&] { got = decode_all(fifo); }), "") << i;
+    EXPECT_EQ(got, want) << i;
+  }
+}
+
+// `live --input FIFO` plays the pipe as it arrives: its first block comes
+// before the writer has written the rest (a spool would wait for the end).
+TEST(PipeInput, LivePlaysAFifoAsItArrivesNotWhole) {
+  test::TempDir d;
+  const std::string wav = d.file("song.wav"), fifo = make_fifo(d);
+  test::sf_write_file(wav, test::sine(440.0, 0.5, 4.0, kRate), kRate, 1, SF_FORMAT_WAV | SF_FORMAT_PCM_16);
+  const std::string bytes = slurp(wav);
+  std::atomic<bool> first_block{false}, rest_written{false};
+  std::signal(SIGPIPE, SIG_IGN);
+  std::thread writer([&] {
+    const int fd = ::open(fifo.c_str(), O_WRONLY | O_CLOEXEC);  // the player opens it below
+    if (fd < 0) return;
+    auto put = [fd](const char* p, std::size_t n) {
+      for (std::size_t done = 0; done < n;) {
+        const ssize_t w = ::write(fd, p + done, n - done);
+        if (w <= 0) return;
+        done += std::size_t(w);
+      }
+    };
+    put(bytes.data(), bytes.size() / 4);
+    for (int i = 0; i < 1000 && !first_block; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    rest_written = true;
+    put(bytes.data() + bytes.size() / 4, bytes.size() - bytes.size() / 4);
+    ::close(fd);
+  });
+  bool came_first = false;
+  std::size_t samples = 0;
+  {
+    auto src = audio::open_file_at_speed(fifo, 0.0);
+    for (auto block = src->next(); !block.empty(); block = src->next()) {
+      if (samples == 0) {
+        came_first = !rest_written;
+        first_block = true;
+      }
+      samples += block.size();
+    }
+  }
+  writer.join();
+  EXPECT_TRUE(came_first);
+  EXPECT_NEAR(double(samples) / kRate, 4.0, 0.05);
+}
+
+// A WAV whose LIST entry claims 4 GiB makes libsndfile 1.2.0 loop for ever
+// (riff_check.hpp): on a pipe it is refused as the file is, not opened.
+TEST(PipeInputErrors, AWavLibsndfileWouldLoopOnIsRefusedOnAPipeToo) {
+  test::TempDir d;
+  const std::string bad = slurp(std::string(ROBODANCE_SOURCE_DIR) + "/fuzz/regressions/audio_decoder/list_entry_size_wraps.wav");
+  ASSERT_FALSE(bad.empty());
+  const std::string fifo = make_fifo(d);
+  FifoWriter writer(fifo, bad);
+  const std::string e = test::error_of([&] { audio::Decoder dec(fifo); });
+  EXPECT_EQ(e.rfind(fifo + ": malformed WAV: the LIST chunk", 0), 0u) << e;
 }
 
 }  // namespace

@@ -97,9 +97,15 @@ std::vector<std::string> supported_extensions();
 /// through the pipe)", "more than 4 GiB on a pipe: ...", "a terminal, not
 /// music: ...", and "not an audio file ..." once the first MiB is not one
 /// (a garbage pipe is not read to its end).
+/// How a Decoder reads a pipe: whole, into the spool, before decoding (every
+/// format, a known length), or as a stream as it arrives (what `live --input
+/// FIFO` needs: the formats libsndfile reads in one pass, such as WAV; no
+/// FFmpeg, whose probe would take bytes the decoder needs).
+enum class PipeReading { spool, stream };
+
 class Decoder {
  public:
-  explicit Decoder(const std::string& path);
+  explicit Decoder(const std::string& path, PipeReading pipes = PipeReading::spool);
   ~Decoder();
   Decoder(const Decoder&) = delete;
   Decoder& operator=(const Decoder&) = delete;

@@ -475,8 +475,6 @@ bool AvDecoder::length_is_known() const {
 int AvDecoder::codec_frame_frames() const { return std::max(impl_->codec->frame_size, impl_->largest_frame); }
 std::int64_t AvDecoder::silenced_frames() const { return impl_->silenced; }
 
-bool av_decoder_available() noexcept { return true; }
-
 bool av_recognises(const std::string& open_path) {
   silence_ffmpeg_log();
   AVIOContext* raw = nullptr;

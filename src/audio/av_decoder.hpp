@@ -78,10 +78,6 @@ class AvDecoder {
   std::unique_ptr<Impl> impl_;
 };
 
-/// True when this build can try a file with FFmpeg at all (for tests and
-/// messages): always true, FFmpeg being a required dependency.
-bool av_decoder_available() noexcept;
-
 /// Whether the start of the file probes as a container AvDecoder takes (the
 /// allow-list, a strong match), without parsing it: what the Decoder asks
 /// before falling back to FFmpeg, and of the first MiB of a pipe.

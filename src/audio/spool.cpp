@@ -1,6 +1,7 @@
 #include "spool.hpp"
 
 #include <fcntl.h>
+#include <poll.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -65,7 +66,12 @@ Spool::Spool(const std::string& path, const std::string& name,
     for (;;) {
       const ssize_t n = ::read(in, buf.data(), buf.size());
       if (n < 0 && errno == EINTR) {
-        util::throw_if_interrupted(name);
+        if (util::interrupted()) throw Error(name, "interrupted while reading the pipe");
+        continue;
+      }
+      if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {  // a non-blocking standard input
+        pollfd p{in, POLLIN, 0};
+        ::poll(&p, 1, -1);
         continue;
       }
       if (n < 0) throw Error(name, "read error (" + why() + ")");

@@ -1,4 +1,6 @@
 // robodance beats | tempo | plot: the paper's first system on the command line.
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -71,16 +73,33 @@ nlohmann::json to_json(const std::string& file, const beat::Beats& b, const beat
   return j;
 }
 
+// Two names of one pipe ("-" and /dev/stdin, a FIFO given twice) would each
+// get a part of what comes through it.
+void check_pipes_read_once(const std::vector<std::string>& files) {
+  std::vector<std::pair<std::pair<dev_t, ino_t>, std::string>> seen;
+  for (const std::string& f : files) {
+    struct stat st {};
+    if (::stat(f == "-" ? "/proc/self/fd/0" : f.c_str(), &st) != 0) continue;
+    if (S_ISREG(st.st_mode) || S_ISDIR(st.st_mode)) continue;  // a file can be read twice
+    const std::string name = f == "-" ? "stdin" : f;
+    for (const auto& [id, other] : seen)
+      if (id == std::pair(st.st_dev, st.st_ino))
+        throw Error(name, (other == name ? "given more than once" : "the same pipe as " + other) +
+                              ": a pipe can be read once");
+    seen.push_back({{st.st_dev, st.st_ino}, name});
+  }
+}
+
 // Analyses every file (in parallel), reports the bad ones, keeps the good.
 std::vector<std::optional<beat::Beats>> analyse_all(const BeatOptions& o, int& failed) {
   check_outputs(o.files, {o.output});
-  if (std::count(o.files.begin(), o.files.end(), "-") > 1)
-    throw Error("-", "given more than once: standard input can be read once");
+  check_pipes_read_once(o.files);
   beat::AnalyseConfig cfg = analyse_config(o);
   std::vector<std::optional<beat::Beats>> results(o.files.size());
   Progress progress("analysing", int(o.files.size()));
   // One long file: progress through the file, in percent (several: per file).
-  Progress within("analysing " + (o.files.empty() ? std::string() : o.files[0]), 100);
+  const auto shown = [](const std::string& f) { return f == "-" ? std::string("stdin") : f; };
+  Progress within("analysing " + (o.files.empty() ? std::string() : shown(o.files[0])), 100);
   int last_percent = -1;
   if (o.files.size() == 1)
     cfg.on_progress = [&](double read_s, double duration_s) {
@@ -94,7 +113,7 @@ std::vector<std::optional<beat::Beats>> analyse_all(const BeatOptions& o, int& f
   within.finish();
   for (std::size_t i = 0; i < results.size(); ++i)
     if (results[i] && results[i]->silent)
-      std::cerr << "robodance: " << o.files[i] << ": silence or a steady sound (no onsets to follow): no beats\n";
+      std::cerr << "robodance: " << shown(o.files[i]) << ": silence or a steady sound (no onsets to follow): no beats\n";
   return results;
 }
 

@@ -1,8 +1,10 @@
 #include "common.hpp"
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cstdlib>
 #include <cmath>
@@ -62,12 +64,24 @@ void check_read_twice(const std::string& music, const std::string& why) {
   // Follows links: <(...) is a link to a pipe, and "-" (standard input) is
   // fd 0, which may be a pipe or a file redirected in.
   const auto st = std::filesystem::status(music == "-" ? "/proc/self/fd/0" : music, ec);
-  const bool once = std::filesystem::is_fifo(st) || std::filesystem::is_socket(st) ||
-                    (music == "-" && !std::filesystem::is_regular_file(st));
+  const bool pipe = std::filesystem::is_fifo(st) || std::filesystem::is_socket(st);
+  const std::string name = music == "-" ? "stdin" : music;
+  if (pipe) throw Error(name, "a pipe, not a file: " + why + ", and a pipe can be read once; save it to a file");
   // Anything else (missing, a folder, a device) the decoder names, as for every command.
-  if (!once) return;
-  throw Error(music == "-" ? "stdin" : music,
-              "a pipe, not a file: " + why + ", and a pipe can be read once; save it to a file");
+  if (music != "-" || std::filesystem::is_regular_file(st)) return;
+  if (::isatty(STDIN_FILENO)) throw Error(name, "a terminal, not music: redirect the music in (< song.wav)");
+  throw Error(name, "not a file: " + why + "; redirect a file in (< song.wav) or give its name");
+}
+
+std::string stdin_file() {
+  struct stat in {}, named {};
+  std::array<char, 4096> buf{};
+  const ssize_t n = ::readlink("/proc/self/fd/0", buf.data(), buf.size() - 1);
+  // The link names the file; the same inode shows it was not replaced or unlinked since.
+  if (n > 0 && buf[0] == '/' && ::fstat(STDIN_FILENO, &in) == 0 && S_ISREG(in.st_mode) &&
+      ::stat(buf.data(), &named) == 0 && named.st_dev == in.st_dev && named.st_ino == in.st_ino)
+    return std::string(buf.data(), std::size_t(n));
+  throw Error("stdin", "the video's sound is read by ffmpeg, which needs the music's file: give its name");
 }
 
 void emit(const std::string& path, const std::string& content) {

@@ -46,6 +46,11 @@ void check_outputs(const std::vector<std::string>& inputs, const std::vector<std
 /// --video`).
 void check_read_twice(const std::string& music, const std::string& why);
 
+/// The name of the file standard input is redirected from, for a program
+/// that must open it itself (ffmpeg muxing the video's sound). Throws
+/// Error("stdin", ...) when it is not a file that can be named.
+std::string stdin_file();
+
 /// Whether a command running `busy` jobs at once leaves a core idle
 /// (util::usable_cores: under `taskset -c 0` none): one file's committee may
 /// then run its members in threads of their own.

@@ -42,9 +42,14 @@ namespace {
 // with the beats only.
 constexpr double kEnvelopeHz = 50.0;
 
-void render_clip(robot::MujocoBackend& sim, dance::MotionClip clip, const std::string& audio_path,
-                 const std::string& title, const VideoOptions& o) {
+void render_clip(robot::MujocoBackend& sim, dance::MotionClip clip, const std::string& music,
+                 const std::string& music_title, const VideoOptions& o) {
   const auto [w, h] = parse_size(o.size);
+  // ffmpeg opens the music itself, so standard input ("-") goes by its file's name.
+  const std::string audio_path = music == "-" && !o.video.empty() ? stdin_file() : music;
+  const std::string title =
+      music_title == "-" ? (audio_path == "-" ? "stdin" : std::filesystem::path(audio_path).filename().string())
+                         : music_title;
   if (!audio_path.empty() && clip.envelope.empty()) {
     try {
       clip.envelope = dance::audio_envelope(audio_path, kEnvelopeHz);

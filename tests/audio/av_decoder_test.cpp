@@ -459,12 +459,22 @@ TEST(AvDecoder, ParallelDecodersAgree) {
   const auto serial = read_all(webm);
   std::vector<std::vector<float>> results(4);
   std::vector<std::thread> threads;
-  for (auto& r : results) threads.emplace_back([&r, &webm] { r = read_all(webm, 1000); });
+  std::vector<std::string> errors(results.size());
+  for (std::size_t i = 0; i < results.size(); ++i)
+    threads.emplace_back([&, i] {
+      // An exception leaving a thread would end the whole test binary.
+      try {
+        results[i] = read_all(webm, 1000);
+      } catch (const std::exception& e) {
+        errors[i] = e.what();
+      }
+    });
   for (auto& t : threads) t.join();
-  for (const auto& r : results) EXPECT_EQ(r, serial);
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    EXPECT_EQ(errors[i], "");
+    EXPECT_EQ(results[i], serial);
+  }
 }
-
-TEST(AvDecoder, IsAvailable) { EXPECT_TRUE(av_decoder_available()); }
 
 }  // namespace
 }  // namespace robodance::audio::detail

@@ -105,8 +105,12 @@ TEST(DecoderFfmpeg, AnM4aOnAPipeReadsAsTheFile) {
     if (fd >= 0) ::close(fd);
   });
   audio::Info info;
-  const auto got = decode_all(fifo, &info);
+  std::vector<float> got;
+  // Caught, so that the writer is joined before the test ends (the decoder
+  // opens the pipe first of all, so the writer's open returns).
+  const std::string error = test::error_of([&] { got = decode_all(fifo, &info); });
   writer.join();
+  EXPECT_EQ(error, "");
   EXPECT_EQ(got, want);
   EXPECT_EQ(info.format, "m4a");
   EXPECT_EQ(info.encoding, "aac");

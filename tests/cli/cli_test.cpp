@@ -271,9 +271,17 @@ TEST_F(Cli, MusicOnStandardInputIsDash) {
   r = run_command(kCli + " beats -");  // run_command's standard input is /dev/null
   EXPECT_EQ(r.status, 1);
   EXPECT_EQ(r.err, "robodance: stdin: empty (nothing came through the pipe)\n");
-  r = run_command("(" + kCli + " beats - - < " + q(wav_) + ")");
+  // A pipe given twice, by one name or two, would be split between them; a
+  // file redirected in reads twice.
+  r = run_command("(cat " + q(wav_) + " | " + kCli + " beats - -)");
   EXPECT_EQ(r.status, 1);
-  EXPECT_EQ(r.err, "robodance: -: given more than once: standard input can be read once\n");
+  EXPECT_EQ(r.err, "robodance: stdin: given more than once: a pipe can be read once\n");
+  r = run_command("(cat " + q(wav_) + " | " + kCli + " tempo - /dev/stdin)");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "robodance: /dev/stdin: the same pipe as stdin: a pipe can be read once\n");
+  r = run_command("(" + kCli + " beats - - < " + q(wav_) + ")");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(count_lines(r.out), 2 * count_lines(want));  // "-<TAB>time" lines, both times the whole song
 
   TempDir d;
   r = run_command("(" + kCli + " plot - -o " + q(d.file("p.png")) + " < " + q(wav_) + ")");
@@ -585,6 +593,26 @@ TEST_F(Cli, UnknownBackendIsAClearError) {
 }
 
 #ifdef ROBODANCE_HAVE_MUJOCO
+// The video's sound from music redirected in: ffmpeg is given the file's
+// name (it cannot share robodance's standard input); from a device, an error.
+TEST_F(Cli, DanceVideoOfMusicOnStandardInput) {
+  if (run_command("command -v ffprobe").status != 0) GTEST_SKIP() << "ffprobe is not installed";
+  TempDir d;
+  const std::string clip = d.file("clip.wav"), video = d.file("dance.mp4");
+  const auto t = robodance::audio::synth_track({.bpm = 120, .duration_s = 6});
+  robodance::audio::write_wav(clip, t.samples, t.sample_rate, 1);
+  auto r = run_command("(" + kCli + " dance - --moves 100 -o " + q(d.file("d.json")) + " --video " + q(video) +
+                       " --size 160x90 < " + q(clip) + ")");
+  ASSERT_EQ(r.status, 0) << r.err;
+  auto probe = run_command("ffprobe -v error -show_entries stream=codec_type -of csv=p=0 " + q(video));
+  EXPECT_NE(probe.out.find("video"), std::string::npos) << probe.out;
+  EXPECT_NE(probe.out.find("audio"), std::string::npos) << probe.out;
+  r = run_command(kCli + " dance - --moves 100 -o " + q(d.file("d2.json")) + " --video " + q(d.file("v2.mp4")));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err.rfind("robodance: stdin: not a file: dance --video reads the music again", 0), 0u) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(d.file("v2.mp4")));
+}
+
 TEST_F(Cli, DanceVideoOnThePhysicsBackend) {
   if (run_command("command -v ffprobe").status != 0) GTEST_SKIP() << "ffprobe is not installed";
   TempDir d;

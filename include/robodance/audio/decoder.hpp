@@ -5,7 +5,9 @@
 /// an MP4/MKV/AVI video) and the mono 44.1 kHz stream
 /// the analysis runs on (the paper, section 4: fs = 44.1 kHz). Memory is
 /// bounded by the block size, never by the file's length: a 1-hour file
-/// streams in a few MB (bench/audio_memory.sh).
+/// streams in a few MB (bench/audio_memory.sh). A pipe is the exception: it
+/// is kept whole in $TMPDIR first (Decoder), on disk, or in memory where
+/// /tmp is a tmpfs.
 ///
 /// Every failure throws robodance::Error with a one-line "PATH: problem"
 /// message, e.g. "song.wav: not an audio file libsndfile can read (Format not

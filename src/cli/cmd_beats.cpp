@@ -40,8 +40,9 @@ void add_analysis_options(CLI::App* cmd, BeatOptions& o) {
       ->check(CLI::IsMember(beat::method_names()))
       ->capture_default_str();
   cmd->add_flag("--realtime", o.realtime,
-                "The causal streaming tracker's beats, as live predicts them: the causal beat network and DBN filter, "
-                "or with --method paper the paper's two-state model (each beat predicted from the past 6 s)");
+                "The causal streaming tracker's beats, as live predicts them: the causal beat network filtered "
+                "forward by the DBN, or with --method paper the paper's two-state model (each beat predicted "
+                "from the past 6 s)");
   cmd->add_option("-j,--jobs", o.jobs, "Files analysed in parallel")->check(CLI::Range(1, 64))->capture_default_str();
 }
 

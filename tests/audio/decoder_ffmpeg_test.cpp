@@ -49,14 +49,6 @@ std::string bytes_of(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), {}};
 }
 
-std::vector<float> decode_all(const std::string& path, audio::Info* info = nullptr) {
-  audio::Decoder dec(path);
-  if (info) *info = dec.info();
-  std::vector<float> all, block;
-  while (dec.read(block, 4096) > 0) all.insert(all.end(), block.begin(), block.end());
-  return all;
-}
-
 // 3 s of stereo music-like signal: a sine left, a click track right.
 std::string write_source(const test::TempDir& d) {
   const std::string wav = d.file("source.wav");
@@ -71,8 +63,8 @@ TEST(DecoderFfmpeg, AnAlacM4aReadsAsTheWavItWasMadeFrom) {
   const std::string wav = write_source(d), m4a = d.file("song.m4a");
   ASSERT_EQ(convert(wav, "-c:a alac", m4a), "");
   audio::Info info;
-  const auto got = decode_all(m4a, &info);
-  EXPECT_EQ(got, decode_all(wav));  // lossless: bit for bit
+  const auto got = test::decode_all(m4a, &info);
+  EXPECT_EQ(got, test::decode_all(wav));  // lossless: bit for bit
   EXPECT_EQ(info.format, "m4a");
   EXPECT_EQ(info.encoding, "alac");
   EXPECT_EQ(info.sample_rate, kRate);
@@ -92,7 +84,7 @@ TEST(DecoderFfmpeg, AnM4aOnAPipeReadsAsTheFile) {
   ASSERT_EQ(convert(wav, "-c:a aac -b:a 128k", m4a), "");
   const std::string bytes = bytes_of(m4a);
   ASSERT_GT(bytes.find("moov"), bytes.find("mdat"));  // the index at the end
-  const auto want = decode_all(m4a);
+  const auto want = test::decode_all(m4a);
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   std::signal(SIGPIPE, SIG_IGN);
   std::thread writer([&] {
@@ -108,7 +100,7 @@ TEST(DecoderFfmpeg, AnM4aOnAPipeReadsAsTheFile) {
   std::vector<float> got;
   // Caught, so that the writer is joined before the test ends (the decoder
   // opens the pipe first of all, so the writer's open returns).
-  const std::string error = test::error_of([&] { got = decode_all(fifo, &info); });
+  const std::string error = test::error_of([&] { got = test::decode_all(fifo, &info); });
   writer.join();
   EXPECT_EQ(error, "");
   EXPECT_EQ(got, want);
@@ -124,7 +116,7 @@ TEST(DecoderFfmpeg, AVideosAudioIsTheMusicAndAVideoWithoutAudioSaysSo) {
                                    q(wav) + " -shortest -c:v mpeg4 -c:a aac " + q(with));
   ASSERT_EQ(r.status, 0) << r.err;
   audio::Info info;
-  const auto got = decode_all(with, &info);
+  const auto got = test::decode_all(with, &info);
   EXPECT_EQ(info.channels, 2);
   EXPECT_NEAR(double(got.size()) / 2 / kRate, 3.0, 0.05);
   ASSERT_EQ(test::run_command("ffmpeg -loglevel error -nostdin -y -f lavfi -i testsrc=duration=1:size=160x120 -c:v mpeg4 " +
@@ -153,7 +145,7 @@ TEST(DecoderFfmpeg, AnM4aCutInHalfSaysSoAndReadsWhatIsThere) {
   test::write_bytes(cut, bytes.substr(0, bytes.size() / 2));
   Warnings w;
   std::vector<float> got;
-  const std::string error = test::error_of([&] { got = decode_all(cut); });
+  const std::string error = test::error_of([&] { got = test::decode_all(cut); });
   const auto& warnings = w.said;
   EXPECT_EQ(error, "");
   EXPECT_GT(got.size(), std::size_t(kRate));  // about half of the 3 s
@@ -176,14 +168,14 @@ TEST(DecoderFfmpeg, AnEncodersLastPacketIsNotATruncation) {
   Warnings w;
   const auto& warnings = w.said;
   audio::Info info;
-  const auto got = decode_all(wma, &info);
+  const auto got = test::decode_all(wma, &info);
   EXPECT_LT(got.size(), std::size_t(info.frames));  // it is short: the case this is about
   EXPECT_TRUE(warnings.empty()) << warnings.front();
   // while a WebM cut to 40 % is said to be short
   ASSERT_EQ(convert(write_source(d), "-c:a libopus", webm), "");
   const std::string bytes = bytes_of(webm);
   test::write_bytes(cut, bytes.substr(0, bytes.size() * 2 / 5));
-  const auto part = decode_all(cut);
+  const auto part = test::decode_all(cut);
   EXPECT_LT(part.size(), std::size_t(2 * 48000 * 2));
   ASSERT_EQ(warnings.size(), 1u);
   EXPECT_EQ(warnings[0].rfind(cut + ": truncated: the file promises 3.0 s of audio, ", 0), 0u) << warnings[0];
@@ -204,7 +196,7 @@ TEST(DecoderFfmpeg, AHoleInAWebmIsSilenceAndWhatFollowsKeepsItsTime) {
   test::write_bytes(holed, bytes);
   Warnings w;
   audio::Info info;
-  const auto got = decode_all(holed, &info);
+  const auto got = test::decode_all(holed, &info);
   ASSERT_EQ(info.channels, 1);
   EXPECT_NEAR(double(got.size()) / 48000, 20.0, 0.5);
   ASSERT_EQ(w.said.size(), 1u);

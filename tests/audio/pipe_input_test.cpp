@@ -87,14 +87,6 @@ std::string make_fifo(const test::TempDir& d) {
   return fifo;
 }
 
-std::vector<float> decode_all(const std::string& path, audio::Info* info = nullptr) {
-  audio::Decoder dec(path);
-  if (info) *info = dec.info();
-  std::vector<float> all, block;
-  while (dec.read(block, 4096) > 0) all.insert(all.end(), block.begin(), block.end());
-  return all;
-}
-
 struct Encoded {
   const char* name;
   int format;
@@ -111,12 +103,12 @@ TEST_P(PipeInput, ReadsAsTheSameMusicInAFile) {
                       test::interleave({test::sine(440.0, 0.5, 3.0, kRate), test::sine(660.0, 0.3, 3.0, kRate)}), kRate,
                       2, e.format);
   audio::Info from_file, from_pipe;
-  const auto want = decode_all(file, &from_file);
+  const auto want = test::decode_all(file, &from_file);
   ASSERT_EQ(want.size(), std::size_t(3 * kRate * 2));
 
   const std::string fifo = make_fifo(d);
   FifoWriter writer(fifo, slurp(file));
-  const auto got = decode_all(fifo, &from_pipe);
+  const auto got = test::decode_all(fifo, &from_pipe);
   EXPECT_EQ(got, want);  // bit for bit
   EXPECT_EQ(from_pipe.frames, from_file.frames);  // the length is known, as in the file
   EXPECT_EQ(from_pipe.format, from_file.format);
@@ -217,12 +209,12 @@ TEST(PipeInput, AStartWithoutAudioInItsFirstMegabyteIsReadWhole) {
   for (std::size_t i = 0; i < inputs.size(); ++i) {
     const std::string file = d.file("input" + std::to_string(i)), fifo = d.file("fifo" + std::to_string(i));
     test::write_bytes(file, inputs[i]);
-    const auto want = decode_all(file);
+    const auto want = test::decode_all(file);
     ASSERT_GT(want.size(), std::size_t(kRate / 2)) << i;
     ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
     FifoWriter writer(fifo, inputs[i]);
     std::vector<float> got;
-    EXPECT_EQ(test::error_of([&] { got = decode_all(fifo); }), "") << i;
+    EXPECT_EQ(test::error_of([&] { got = test::decode_all(fifo); }), "") << i;
     EXPECT_EQ(got, want) << i;
   }
 }

@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "robodance/audio/decoder.hpp"
+
 namespace robodance::test {
 
 /// amp * sin(2 pi f t), t = n / rate, n in [0, seconds * rate).
@@ -55,6 +57,16 @@ inline void sf_write_file(const std::string& path, std::span<const float> interl
   const sf_count_t done = sf_writef_float(f, interleaved.data(), frames);
   sf_close(f);
   if (done != frames) throw std::runtime_error(path + ": short write");
+}
+
+/// Every frame robodance's Decoder reads from `path`, interleaved; its Info
+/// into *info when given.
+inline std::vector<float> decode_all(const std::string& path, audio::Info* info = nullptr) {
+  audio::Decoder dec(path);
+  if (info) *info = dec.info();
+  std::vector<float> all, block;
+  while (dec.read(block, 4096) > 0) all.insert(all.end(), block.begin(), block.end());
+  return all;
 }
 
 inline void write_bytes(const std::string& path, const std::string& bytes) {

@@ -125,6 +125,9 @@ void check_chunk_layout(const std::string& path, const std::string& name) {
 
 }  // namespace
 
+std::string input_name(const std::string& path) { return path == "-" ? "stdin" : path; }
+std::string input_file(const std::string& path) { return path == "-" ? "/proc/self/fd/0" : path; }
+
 std::vector<std::string> supported_extensions() {
   std::vector<std::string> ext;
   int count = 0;
@@ -228,7 +231,7 @@ struct Decoder::Impl {
       if (::isatty(STDIN_FILENO))
         throw Error(info.path, "a terminal, not music: pipe or redirect the music in (robodance beats - < song.wav)");
       struct stat sb {};
-      if (::fstat(STDIN_FILENO, &sb) == 0 && S_ISREG(sb.st_mode)) return "/proc/self/fd/0";
+      if (::fstat(STDIN_FILENO, &sb) == 0 && S_ISREG(sb.st_mode)) return input_file(path);
     } else if (!detail::needs_spool(path)) {
       return path;
     }
@@ -238,7 +241,7 @@ struct Decoder::Impl {
   }
 
   Impl(const std::string& path, PipeReading pipes) {
-    info.path = path == "-" ? "stdin" : path;
+    info.path = input_name(path);
     source = source_of(path, pipes);
     check_is_readable_file(source, info.path);
     check_chunk_layout(source, info.path);
@@ -252,7 +255,8 @@ struct Decoder::Impl {
       // libsndfile's last open error, read under the same lock, so it is this file's.
       if (!file) reason = sf_strerror(nullptr);
     }
-    if (std::error_code ec; !file && (spool || fs::is_regular_file(source, ec)) && detail::av_recognises(source)) {
+    // Not a FIFO read as a stream: FFmpeg's probe would take bytes from it.
+    if (std::error_code ec; !file && fs::is_regular_file(source, ec) && detail::av_recognises(source)) {
       open_av();
       return;
     }

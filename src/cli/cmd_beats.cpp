@@ -80,9 +80,9 @@ void check_pipes_read_once(const std::vector<std::string>& files) {
   std::vector<std::pair<std::pair<dev_t, ino_t>, std::string>> seen;
   for (const std::string& f : files) {
     struct stat st {};
-    if (::stat(f == "-" ? "/proc/self/fd/0" : f.c_str(), &st) != 0) continue;
+    if (::stat(audio::input_file(f).c_str(), &st) != 0) continue;
     if (S_ISREG(st.st_mode) || S_ISDIR(st.st_mode)) continue;  // a file can be read twice
-    const std::string name = f == "-" ? "stdin" : f;
+    const std::string name = audio::input_name(f);
     for (const auto& [id, other] : seen)
       if (id == std::pair(st.st_dev, st.st_ino))
         throw Error(name, (other == name ? "given more than once" : "the same pipe as " + other) +
@@ -99,8 +99,7 @@ std::vector<std::optional<beat::Beats>> analyse_all(const BeatOptions& o, int& f
   std::vector<std::optional<beat::Beats>> results(o.files.size());
   Progress progress("analysing", int(o.files.size()));
   // One long file: progress through the file, in percent (several: per file).
-  const auto shown = [](const std::string& f) { return f == "-" ? std::string("stdin") : f; };
-  Progress within("analysing " + (o.files.empty() ? std::string() : shown(o.files[0])), 100);
+  Progress within("analysing " + (o.files.empty() ? std::string() : audio::input_name(o.files[0])), 100);
   int last_percent = -1;
   if (o.files.size() == 1)
     cfg.on_progress = [&](double read_s, double duration_s) {
@@ -114,7 +113,7 @@ std::vector<std::optional<beat::Beats>> analyse_all(const BeatOptions& o, int& f
   within.finish();
   for (std::size_t i = 0; i < results.size(); ++i)
     if (results[i] && results[i]->silent)
-      std::cerr << "robodance: " << shown(o.files[i]) << ": silence or a steady sound (no onsets to follow): no beats\n";
+      std::cerr << "robodance: " << audio::input_name(o.files[i]) << ": silence or a steady sound (no onsets to follow): no beats\n";
   return results;
 }
 

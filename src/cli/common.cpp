@@ -14,6 +14,7 @@
 #include <mutex>
 #include <thread>
 
+#include "robodance/audio/decoder.hpp"
 #include "robodance/error.hpp"
 #include "robodance/util/atomic_file.hpp"
 #include "robodance/util/cores.hpp"
@@ -63,9 +64,9 @@ void check_read_twice(const std::string& music, const std::string& why) {
   std::error_code ec;
   // Follows links: <(...) is a link to a pipe, and "-" (standard input) is
   // fd 0, which may be a pipe or a file redirected in.
-  const auto st = std::filesystem::status(music == "-" ? "/proc/self/fd/0" : music, ec);
+  const auto st = std::filesystem::status(audio::input_file(music), ec);
   const bool pipe = std::filesystem::is_fifo(st) || std::filesystem::is_socket(st);
-  const std::string name = music == "-" ? "stdin" : music;
+  const std::string name = audio::input_name(music);
   if (pipe) throw Error(name, "a pipe, not a file: " + why + ", and a pipe can be read once; save it to a file");
   // Anything else (missing, a folder, a device) the decoder names, as for every command.
   if (music != "-" || std::filesystem::is_regular_file(st)) return;
@@ -76,12 +77,13 @@ void check_read_twice(const std::string& music, const std::string& why) {
 std::string stdin_file() {
   struct stat in {}, named {};
   std::array<char, 4096> buf{};
-  const ssize_t n = ::readlink("/proc/self/fd/0", buf.data(), buf.size() - 1);
+  const ssize_t n = ::readlink(audio::input_file("-").c_str(), buf.data(), buf.size() - 1);
   // The link names the file; the same inode shows it was not replaced or unlinked since.
   if (n > 0 && buf[0] == '/' && ::fstat(STDIN_FILENO, &in) == 0 && S_ISREG(in.st_mode) &&
       ::stat(buf.data(), &named) == 0 && named.st_dev == in.st_dev && named.st_ino == in.st_ino)
     return std::string(buf.data(), std::size_t(n));
-  throw Error("stdin", "the video's sound is read by ffmpeg, which needs the music's file: give its name");
+  throw Error(audio::input_name("-"),
+              "the video's sound is read by ffmpeg, which needs the music's file: give its name");
 }
 
 void emit(const std::string& path, const std::string& content) {

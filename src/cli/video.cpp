@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "common.hpp"
+#include "robodance/audio/decoder.hpp"
 #include "robodance/dance/export.hpp"
 #include "robodance/dance/live.hpp"
 #include "robodance/error.hpp"
@@ -48,7 +49,8 @@ void render_clip(robot::MujocoBackend& sim, dance::MotionClip clip, const std::s
   // ffmpeg opens the music itself, so standard input ("-") goes by its file's name.
   const std::string audio_path = music == "-" && !o.video.empty() ? stdin_file() : music;
   const std::string title =
-      music_title == "-" ? (audio_path == "-" ? "stdin" : std::filesystem::path(audio_path).filename().string())
+      music_title == "-" ? (audio_path == "-" ? audio::input_name(audio_path)
+                                              : std::filesystem::path(audio_path).filename().string())
                          : music_title;
   if (!audio_path.empty() && clip.envelope.empty()) {
     try {

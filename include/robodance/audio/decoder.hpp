@@ -52,6 +52,13 @@ struct Info {
   double duration_s() const { return sample_rate > 0 ? double(frames) / sample_rate : 0.0; }
 };
 
+/// "-" is standard input wherever music is read. What messages call the
+/// input `path`: "stdin" for "-", else the path itself.
+std::string input_name(const std::string& path);
+/// What stands for `path` in the file system, to stat or open: standard
+/// input's /proc/self/fd/0 for "-", else the path itself.
+std::string input_file(const std::string& path);
+
 /// File name extensions (lower case, no dot) of the formats this build of
 /// libsndfile reads, e.g. {"wav", "flac", "ogg", "opus", "mp3", ...}; for a
 /// command line that scans a folder for music.

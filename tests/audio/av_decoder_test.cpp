@@ -30,26 +30,9 @@ namespace {
 namespace fs = std::filesystem;
 using test::TempDir;
 
-bool have_ffmpeg() {
-  static const bool have = test::run_command("command -v ffmpeg").status == 0;
-  return have;
-}
-
-#define REQUIRE_FFMPEG() \
-  if (!have_ffmpeg()) GTEST_SKIP() << "the ffmpeg command is absent (Debian: apt install ffmpeg)"
-
-// Runs `ffmpeg ARGS`; "" when it succeeds, else its status and stderr.
-std::string ffmpeg(const std::string& args) {
-  const auto r = test::run_command("ffmpeg -loglevel error -nostdin -y " + args);
-  return r.status == 0 ? "" : "ffmpeg " + args + " failed (" + std::to_string(r.status) + "): " + r.err;
-}
+using test::ffmpeg;
 
 std::string quoted(const std::string& path) { return "'" + path + "'"; }
-
-// Converts a WAV to `out` with the given codec options.
-std::string convert(const std::string& wav, const std::string& options, const std::string& out) {
-  return ffmpeg("-i " + quoted(wav) + " " + options + " " + quoted(out));
-}
 
 std::vector<float> read_all(AvDecoder& d, std::size_t block_frames) {
   std::vector<float> all, block(block_frames * std::size_t(d.channels()));
@@ -63,14 +46,8 @@ std::vector<float> read_all(const std::string& path, std::size_t block_frames = 
   return read_all(d, block_frames);
 }
 
-void write_file(const std::string& path, const std::string& bytes) {
-  std::ofstream(path, std::ios::binary) << bytes;
-}
-
-std::string read_bytes(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
+using test::read_bytes;
+using test::write_bytes;
 
 // 1.5 s of stereo: a 440 Hz sine on the left, clicks every 0.5 s (from 0.25 s) on the right.
 constexpr int kRate = 44100;
@@ -104,7 +81,7 @@ TEST(AvDecoder, AlacInM4aIsLossless) {
   TempDir dir;
   const std::string wav = dir.file("in.wav"), m4a = dir.file("out.m4a");
   write_wav(wav, stereo_signal(), kRate, 2, true);
-  ASSERT_EQ(convert(wav, "-c:a alac", m4a), "");
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a alac", m4a), "");
   // The 16-bit values the WAV holds, as libsndfile reads them (x / 32768).
   Decoder reference(wav);
   std::vector<float> expected;
@@ -133,7 +110,7 @@ TEST(AvDecoder, AacInM4aKeepsLengthAndTiming) {
   const std::string wav = dir.file("in.wav"), m4a = dir.file("out.m4a");
   const auto written = stereo_signal();
   write_wav(wav, written, kRate, 2, true);
-  ASSERT_EQ(convert(wav, "-c:a aac -b:a 192k", m4a), "");
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a aac -b:a 192k", m4a), "");
 
   AvDecoder d(m4a, "song.m4a");
   EXPECT_EQ(d.sample_rate(), kRate);
@@ -182,7 +159,7 @@ TEST_P(AvDecoderLossy, DecodesWithTheRightRateChannelsAndLength) {
     for (std::size_t n = 0; n < written.size(); ++n) written[n] = stereo[2 * n];
   }
   write_wav(wav, written, c.rate, c.channels, true);
-  ASSERT_EQ(convert(wav, c.options, out), "");
+  ASSERT_EQ(test::ffmpeg_convert(wav, c.options, out), "");
 
   AvDecoder d(out, out);
   EXPECT_EQ(d.sample_rate(), c.rate);
@@ -303,17 +280,17 @@ INSTANTIATE_TEST_SUITE_P(
     Inputs, AvDecoderRefuses,
     ::testing::Values(
         BadCase{"missing", [](const std::string&) {}, "cannot open (No such file or directory)"},
-        BadCase{"empty", [](const std::string& p) { write_file(p, ""); }, "empty file"},
+        BadCase{"empty", [](const std::string& p) { write_bytes(p, ""); }, "empty file"},
         BadCase{"text",
                 [](const std::string& p) {
                   std::string text;
                   for (int i = 0; i < 2000; ++i) text += "line " + std::to_string(i) + ": not music at all\n";
-                  write_file(p, text);
+                  write_bytes(p, text);
                 },
                 "not an audio file FFmpeg can read ("},
-        BadCase{"random", [](const std::string& p) { write_file(p, random_bytes(1 << 16, 1)); },
+        BadCase{"random", [](const std::string& p) { write_bytes(p, random_bytes(1 << 16, 1)); },
                 "not an audio file FFmpeg can read ("},
-        BadCase{"random_small", [](const std::string& p) { write_file(p, random_bytes(100, 2)); },
+        BadCase{"random_small", [](const std::string& p) { write_bytes(p, random_bytes(100, 2)); },
                 "not an audio file FFmpeg can read ("},
         // libsndfile's: the Decoder reads it, not FFmpeg.
         BadCase{"wav",
@@ -331,7 +308,7 @@ TEST(AvDecoder, RefusesAFlacAndAnMp3AsLibsndfilesOwn) {
   write_wav(wav, stereo_signal(), kRate, 2, true);
   for (const char* ext : {"flac", "mp3", "aiff"}) {
     const std::string out = dir.file(std::string("out.") + ext);
-    ASSERT_EQ(convert(wav, "", out), "");
+    ASSERT_EQ(test::ffmpeg_convert(wav, "", out), "");
     const std::string message = test::error_of([&] { AvDecoder d(out, "x"); });
     EXPECT_EQ(message.rfind("x: not an audio file FFmpeg can read (probed as ", 0), 0u) << message;
   }
@@ -343,7 +320,7 @@ TEST(AvDecoder, OpensAnUnlinkedFileThroughProcSelfFd) {
   TempDir dir;
   const std::string wav = dir.file("in.wav"), m4a = dir.file("out.m4a");
   write_wav(wav, stereo_signal(), kRate, 2, true);
-  ASSERT_EQ(convert(wav, "-c:a aac", m4a), "");
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a aac", m4a), "");
   const auto by_path = read_all(m4a);
   const int fd = ::open(m4a.c_str(), O_RDONLY | O_CLOEXEC);
   ASSERT_GE(fd, 0);
@@ -364,9 +341,9 @@ TEST(AvDecoder, TruncatedFaststartM4aDecodesWhatIsThere) {
   const std::string wav = dir.file("in.wav"), m4a = dir.file("out.m4a"), cut = dir.file("cut.m4a");
   const auto written = stereo_signal();
   write_wav(wav, written, kRate, 2, true);
-  ASSERT_EQ(convert(wav, "-c:a aac -movflags +faststart", m4a), "");
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a aac -movflags +faststart", m4a), "");
   const std::string bytes = read_bytes(m4a);
-  write_file(cut, bytes.substr(0, bytes.size() / 2));
+  write_bytes(cut, bytes.substr(0, bytes.size() / 2));
 
   AvDecoder d(cut, "cut.m4a");
   const auto got = read_all(d, 4096);
@@ -383,9 +360,9 @@ TEST(AvDecoder, TruncatedM4aWithoutItsIndexIsRefused) {
   TempDir dir;
   const std::string wav = dir.file("in.wav"), m4a = dir.file("out.m4a"), cut = dir.file("cut.m4a");
   write_wav(wav, stereo_signal(), kRate, 2, true);
-  ASSERT_EQ(convert(wav, "-c:a aac", m4a), "");
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a aac", m4a), "");
   const std::string bytes = read_bytes(m4a);
-  write_file(cut, bytes.substr(0, bytes.size() / 2));
+  write_bytes(cut, bytes.substr(0, bytes.size() / 2));
   const std::string message = test::error_of([&] { AvDecoder d(cut, "cut.m4a"); });
   EXPECT_EQ(message.rfind("cut.m4a: not an audio file FFmpeg can read (", 0), 0u) << message;
 }
@@ -398,11 +375,11 @@ TEST(AvDecoder, DamageInTheMiddleIsCountedAndKeepsTheLength) {
   const std::string wav = dir.file("in.wav"), m4a = dir.file("out.m4a"), bad = dir.file("bad.m4a");
   const auto written = stereo_signal();
   write_wav(wav, written, kRate, 2, true);
-  ASSERT_EQ(convert(wav, "-c:a aac -b:a 192k -movflags +faststart", m4a), "");
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a aac -b:a 192k -movflags +faststart", m4a), "");
   std::string bytes = read_bytes(m4a);
   const std::string noise = random_bytes(bytes.size() / 10, 3);
   bytes.replace(bytes.size() / 2, noise.size(), noise);
-  write_file(bad, bytes);
+  write_bytes(bad, bytes);
 
   AvDecoder d(bad, "bad.m4a");
   const auto got = read_all(d, 4096);
@@ -419,12 +396,12 @@ TEST(AvDecoder, GarbageAudioDataIsAllSilencedAndCounted) {
   const std::string wav = dir.file("in.wav"), m4a = dir.file("out.m4a"), bad = dir.file("bad.m4a");
   const auto written = stereo_signal();
   write_wav(wav, written, kRate, 2, true);
-  ASSERT_EQ(convert(wav, "-c:a aac -movflags +faststart", m4a), "");
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a aac -movflags +faststart", m4a), "");
   std::string bytes = read_bytes(m4a);
   const std::size_t data = bytes.find("mdat");
   ASSERT_NE(data, std::string::npos);
   bytes.replace(data + 4, bytes.size() - data - 4, random_bytes(bytes.size() - data - 4, 4));
-  write_file(bad, bytes);
+  write_bytes(bad, bytes);
 
   AvDecoder d(bad, "bad.m4a");
   const auto got = read_all(d, 4096);
@@ -439,7 +416,7 @@ TEST(AvDecoder, SmallAndLargeReadsGiveTheSameSamples) {
   TempDir dir;
   const std::string wav = dir.file("in.wav"), m4a = dir.file("out.m4a");
   write_wav(wav, stereo_signal(), kRate, 2, true);
-  ASSERT_EQ(convert(wav, "-c:a aac", m4a), "");
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a aac", m4a), "");
   const auto one = read_all(m4a, 1), seven = read_all(m4a, 7), whole = read_all(m4a, 100000);
   ASSERT_FALSE(whole.empty());
   EXPECT_EQ(one, whole);
@@ -455,7 +432,7 @@ TEST(AvDecoder, ParallelDecodersAgree) {
   TempDir dir;
   const std::string wav = dir.file("in.wav"), webm = dir.file("out.webm");
   write_wav(wav, stereo_signal(48000), 48000, 2, true);
-  ASSERT_EQ(convert(wav, "-c:a libopus", webm), "");
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a libopus", webm), "");
   const auto serial = read_all(webm);
   std::vector<std::vector<float>> results(4);
   std::vector<std::thread> threads;

@@ -4,13 +4,6 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
-#include <csignal>
-#include <fcntl.h>
-#include <fstream>
-#include <iterator>
-#include <thread>
-#include <unistd.h>
-
 #include "audio/sndfile_fixture.hpp"
 #include "robodance/audio/decoder.hpp"
 #include "robodance/util/warning.hpp"
@@ -20,13 +13,6 @@ namespace robodance {
 namespace {
 
 constexpr int kRate = 44100;
-
-bool have_ffmpeg() {
-  static const bool have = test::run_command("command -v ffmpeg").status == 0;
-  return have;
-}
-#define REQUIRE_FFMPEG() \
-  if (!have_ffmpeg()) GTEST_SKIP() << "the ffmpeg command is absent (Debian: apt install ffmpeg)"
 
 std::string q(const std::string& s) { return "'" + s + "'"; }
 
@@ -38,16 +24,7 @@ struct Warnings {
   ~Warnings() { util::set_warning_sink(previous); }
 };
 
-// ffmpeg -i IN OPTIONS OUT; "" on success.
-std::string convert(const std::string& in, const std::string& options, const std::string& out) {
-  const auto r = test::run_command("ffmpeg -loglevel error -nostdin -y -i " + q(in) + " " + options + " " + q(out));
-  return r.status == 0 ? "" : "ffmpeg failed: " + r.err;
-}
 
-std::string bytes_of(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
 
 // 3 s of stereo music-like signal: a sine left, a click track right.
 std::string write_source(const test::TempDir& d) {
@@ -61,7 +38,7 @@ TEST(DecoderFfmpeg, AnAlacM4aReadsAsTheWavItWasMadeFrom) {
   REQUIRE_FFMPEG();
   test::TempDir d;
   const std::string wav = write_source(d), m4a = d.file("song.m4a");
-  ASSERT_EQ(convert(wav, "-c:a alac", m4a), "");
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a alac", m4a), "");
   audio::Info info;
   const auto got = test::decode_all(m4a, &info);
   EXPECT_EQ(got, test::decode_all(wav));  // lossless: bit for bit
@@ -81,27 +58,15 @@ TEST(DecoderFfmpeg, AnM4aOnAPipeReadsAsTheFile) {
   REQUIRE_FFMPEG();
   test::TempDir d;
   const std::string wav = write_source(d), m4a = d.file("song.m4a"), fifo = d.file("music.fifo");
-  ASSERT_EQ(convert(wav, "-c:a aac -b:a 128k", m4a), "");
-  const std::string bytes = bytes_of(m4a);
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a aac -b:a 128k", m4a), "");
+  const std::string bytes = test::read_bytes(m4a);
   ASSERT_GT(bytes.find("moov"), bytes.find("mdat"));  // the index at the end
   const auto want = test::decode_all(m4a);
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-  std::signal(SIGPIPE, SIG_IGN);
-  std::thread writer([&] {
-    const int fd = ::open(fifo.c_str(), O_WRONLY | O_CLOEXEC);
-    for (std::size_t done = 0; fd >= 0 && done < bytes.size();) {
-      const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-      if (n <= 0) break;
-      done += std::size_t(n);
-    }
-    if (fd >= 0) ::close(fd);
-  });
+  test::FifoWriter writer(fifo, bytes);
   audio::Info info;
   std::vector<float> got;
-  // Caught, so that the writer is joined before the test ends (the decoder
-  // opens the pipe first of all, so the writer's open returns).
   const std::string error = test::error_of([&] { got = test::decode_all(fifo, &info); });
-  writer.join();
   EXPECT_EQ(error, "");
   EXPECT_EQ(got, want);
   EXPECT_EQ(info.format, "m4a");
@@ -140,8 +105,8 @@ TEST(DecoderFfmpeg, AnM4aCutInHalfSaysSoAndReadsWhatIsThere) {
   REQUIRE_FFMPEG();
   test::TempDir d;
   const std::string wav = write_source(d), m4a = d.file("song.m4a"), cut = d.file("cut.m4a");
-  ASSERT_EQ(convert(wav, "-c:a aac -movflags +faststart", m4a), "");
-  const std::string bytes = bytes_of(m4a);
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a aac -movflags +faststart", m4a), "");
+  const std::string bytes = test::read_bytes(m4a);
   test::write_bytes(cut, bytes.substr(0, bytes.size() / 2));
   Warnings w;
   std::vector<float> got;
@@ -164,7 +129,7 @@ TEST(DecoderFfmpeg, AnEncodersLastPacketIsNotATruncation) {
   const std::string wav = d.file("tone.wav"), wma = d.file("tone.wma"), webm = d.file("song.webm"),
                     cut = d.file("cut.webm");
   audio::write_wav(wav, test::sine(440.0, 0.5, 0.5, 8000), 8000, 1, true);
-  ASSERT_EQ(convert(wav, "-c:a wmav2 -b:a 32k", wma), "");
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a wmav2 -b:a 32k", wma), "");
   Warnings w;
   const auto& warnings = w.said;
   audio::Info info;
@@ -172,8 +137,8 @@ TEST(DecoderFfmpeg, AnEncodersLastPacketIsNotATruncation) {
   EXPECT_LT(got.size(), std::size_t(info.frames));  // it is short: the case this is about
   EXPECT_TRUE(warnings.empty()) << warnings.front();
   // while a WebM cut to 40 % is said to be short
-  ASSERT_EQ(convert(write_source(d), "-c:a libopus", webm), "");
-  const std::string bytes = bytes_of(webm);
+  ASSERT_EQ(test::ffmpeg_convert(write_source(d), "-c:a libopus", webm), "");
+  const std::string bytes = test::read_bytes(webm);
   test::write_bytes(cut, bytes.substr(0, bytes.size() * 2 / 5));
   const auto part = test::decode_all(cut);
   EXPECT_LT(part.size(), std::size_t(2 * 48000 * 2));
@@ -189,8 +154,8 @@ TEST(DecoderFfmpeg, AHoleInAWebmIsSilenceAndWhatFollowsKeepsItsTime) {
   const std::string wav = d.file("clicks.wav"), webm = d.file("clicks.webm"), holed = d.file("holed.webm");
   const auto clicks = test::click_track(120.0, 20.0, 48000, 0.0);
   audio::write_wav(wav, clicks, 48000, 1, true);
-  ASSERT_EQ(convert(wav, "-c:a libopus -b:a 64k", webm), "");
-  std::string bytes = bytes_of(webm);
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a libopus -b:a 64k", webm), "");
+  std::string bytes = test::read_bytes(webm);
   const std::string garbage = test::random_bytes(bytes.size() * 3 / 10, 5);
   bytes.replace(bytes.size() / 10, garbage.size(), garbage);
   test::write_bytes(holed, bytes);

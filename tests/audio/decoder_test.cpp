@@ -209,10 +209,6 @@ TEST(DecoderErrors, RandomBytes) {
   }
 }
 
-std::string read_all(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 // Whatever libmpg123 says while libsndfile probes a file that is not MP3
 // ("Note: Illegal Audio-MPEG-Header ...") stays off the terminal, and the
@@ -231,7 +227,7 @@ TEST(DecoderErrors, AFakeMp3IsOneLineOfOursAndNoLibraryChatter) {
   ::dup2(saved, 2);
   ::close(saved);
   ::close(fd);
-  EXPECT_EQ(read_all(err_file), "");
+  EXPECT_EQ(test::read_bytes(err_file), "");
   EXPECT_EQ(message.rfind(path + ": not an audio file libsndfile can read (", 0), 0u) << message;
   EXPECT_EQ(message.find("does not exist"), std::string::npos) << message;
 }
@@ -242,7 +238,7 @@ TEST(DecoderErrors, ATruncatedWavSaysSoAndReadsWhatIsThere) {
   TempDir dir;
   const std::string full = dir.file("full.wav"), cut = dir.file("cut.wav");
   write_wav(full, test::sine(440.0, 0.5, 2.0, 8000), 8000, 1);
-  const std::string bytes = read_all(full);
+  const std::string bytes = test::read_bytes(full);
   test::write_bytes(cut, bytes.substr(0, 44 + 2 * 4000));  // 16-bit mono: 0.5 s of samples
   std::vector<std::string> warnings;
   const auto previous = util::set_warning_sink([&](std::string_view w) { warnings.emplace_back(w); });
@@ -417,7 +413,7 @@ Watched read_watched(const std::string& path) {
   ::dup2(saved, 2);
   ::close(saved);
   ::close(fd);
-  w.stderr_text = read_all(err_file);
+  w.stderr_text = test::read_bytes(err_file);
   return w;
 }
 
@@ -437,7 +433,7 @@ std::string mp3_bytes(const TempDir& dir, int bitrate_mode = SF_BITRATE_MODE_VAR
   const auto x = beeps(3.0);
   sf_writef_float(f, x.data(), sf_count_t(x.size()));
   sf_close(f);
-  return read_all(path);
+  return test::read_bytes(path);
 }
 
 // The tag renamed: libmpg123 then guesses the length from the file's size
@@ -535,7 +531,7 @@ TEST(DecoderDamage, WithoutALengthTagACutMp3CannotBeToldButAShortGuessIsSaid) {
 std::string flac_bytes(const TempDir& dir, std::size_t* audio_at) {
   const std::string path = dir.file("clean.flac");
   test::sf_write_file(path, beeps(3.0), kRate, 1, SF_FORMAT_FLAC | SF_FORMAT_PCM_16);
-  const std::string b = read_all(path);
+  const std::string b = test::read_bytes(path);
   // "fLaC", then metadata blocks: a flag byte (0x80: the last) and a 24-bit size
   std::size_t at = 4;
   for (bool last = false; !last && at + 4 <= b.size();) {

@@ -11,8 +11,6 @@
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <optional>
 #include <thread>
 
@@ -27,42 +25,6 @@ namespace {
 
 constexpr int kRate = 44100;
 
-// Writes `bytes` into the FIFO from a thread of its own (the reader opens the
-// other end), counting what the reader took before it stopped.
-class FifoWriter {
- public:
-  FifoWriter(const std::string& fifo, std::string bytes) : bytes_(std::move(bytes)) {
-    std::signal(SIGPIPE, SIG_IGN);  // a reader that stops early: EPIPE, not the test's end
-    thread_ = std::thread([this, fifo] {
-      // Non-blocking until a reader comes (ENXIO before), for at most 60 s:
-      // code that never opens the pipe fails the test, it does not hang it.
-      int fd = -1;
-      for (int tries = 0; fd < 0 && tries < 6000; ++tries) {
-        fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);
-        if (fd < 0) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      }
-      if (fd < 0) return;
-      ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
-      while (written_ < bytes_.size()) {
-        const ssize_t n = ::write(fd, bytes_.data() + written_, std::min<std::size_t>(bytes_.size() - written_, 65536));
-        if (n <= 0) break;
-        written_ += std::size_t(n);
-      }
-      ::close(fd);
-    });
-  }
-  ~FifoWriter() { join(); }
-  std::size_t join() {
-    if (thread_.joinable()) thread_.join();
-    return written_;
-  }
-
- private:
-  std::string bytes_;
-  std::atomic<std::size_t> written_{0};
-  std::thread thread_;
-};
-
 // TMPDIR set for a scope, put back however the test leaves it.
 struct TmpdirIs {
   std::optional<std::string> old;
@@ -76,10 +38,6 @@ struct TmpdirIs {
   }
 };
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
 
 std::string make_fifo(const test::TempDir& d) {
   const std::string fifo = d.file("music.fifo");
@@ -107,7 +65,7 @@ TEST_P(PipeInput, ReadsAsTheSameMusicInAFile) {
   ASSERT_EQ(want.size(), std::size_t(3 * kRate * 2));
 
   const std::string fifo = make_fifo(d);
-  FifoWriter writer(fifo, slurp(file));
+  test::FifoWriter writer(fifo, test::read_bytes(file));
   const auto got = test::decode_all(fifo, &from_pipe);
   EXPECT_EQ(got, want);  // bit for bit
   EXPECT_EQ(from_pipe.frames, from_file.frames);  // the length is known, as in the file
@@ -125,7 +83,7 @@ TEST(PipeInputErrors, GarbageIsRefusedAfterItsFirstMegabyteNotReadToTheEnd) {
   test::TempDir d;
   const std::string fifo = make_fifo(d);
   const std::size_t total = std::size_t(16) << 20;
-  FifoWriter writer(fifo, test::random_bytes(total, 7));
+  test::FifoWriter writer(fifo, test::random_bytes(total, 7));
   EXPECT_EQ(test::error_of([&] { audio::Decoder dec(fifo); }),
             fifo + ": not an audio file libsndfile can read (Format not recognised.)");
   // The head is judged at 1 MiB: what went in is that and what the pipe and
@@ -136,14 +94,14 @@ TEST(PipeInputErrors, GarbageIsRefusedAfterItsFirstMegabyteNotReadToTheEnd) {
 TEST(PipeInputErrors, AnEmptyPipeSaysSo) {
   test::TempDir d;
   const std::string fifo = make_fifo(d);
-  FifoWriter writer(fifo, "");
+  test::FifoWriter writer(fifo, "");
   EXPECT_EQ(test::error_of([&] { audio::Decoder dec(fifo); }), fifo + ": empty (nothing came through the pipe)");
 }
 
 TEST(Spool, StopsAtItsCap) {
   test::TempDir d;
   const std::string fifo = make_fifo(d);
-  FifoWriter writer(fifo, std::string(std::size_t(3) << 20, 'x'));
+  test::FifoWriter writer(fifo, std::string(std::size_t(3) << 20, 'x'));
   int judged = 0;
   EXPECT_EQ(test::error_of([&] { audio::detail::Spool s(fifo, "song", [&](const std::string&) { ++judged; }, 2 << 20); }),
             "song: more than 2 MiB on a pipe: save it to a file and give the file");
@@ -155,15 +113,15 @@ TEST(Spool, ItsPathReadsTheWholeInputFromTheStartEachTimeAndLeavesNoFile) {
   test::TempDir d, tmp;
   const std::string fifo = make_fifo(d);
   const std::string bytes = test::random_bytes(300000, 3);
-  FifoWriter writer(fifo, bytes);
+  test::FifoWriter writer(fifo, bytes);
   const TmpdirIs in_tmp(tmp.path().string());
   std::string judged_on;
   {
-    audio::detail::Spool s(fifo, "song", [&](const std::string& p) { judged_on = slurp(p); });
+    audio::detail::Spool s(fifo, "song", [&](const std::string& p) { judged_on = test::read_bytes(p); });
     EXPECT_EQ(s.bytes(), bytes.size());
     EXPECT_EQ(judged_on, bytes);  // shorter than the head: judged on all of it
-    EXPECT_EQ(slurp(s.path()), bytes);
-    EXPECT_EQ(slurp(s.path()), bytes);  // opened anew: from the start again (the decoder's resync reopens)
+    EXPECT_EQ(test::read_bytes(s.path()), bytes);
+    EXPECT_EQ(test::read_bytes(s.path()), bytes);  // opened anew: from the start again (the decoder's resync reopens)
     EXPECT_TRUE(std::filesystem::is_empty(tmp.path()));  // unlinked from the start
   }
 }
@@ -171,7 +129,7 @@ TEST(Spool, ItsPathReadsTheWholeInputFromTheStartEachTimeAndLeavesNoFile) {
 TEST(Spool, AFolderItCannotWriteToIsNamed) {
   test::TempDir d;
   const std::string fifo = make_fifo(d);
-  FifoWriter writer(fifo, "RIFF");
+  test::FifoWriter writer(fifo, "RIFF");
   const std::string missing = d.file("no-such-folder");
   const TmpdirIs in_missing(missing);
   EXPECT_EQ(test::error_of([&] { audio::detail::Spool s(fifo, "song", [](const std::string&) {}); }),
@@ -184,7 +142,7 @@ TEST(Spool, AFolderItCannotWriteToIsNamed) {
 std::string wav_with_junk(const test::TempDir& d, std::size_t junk_bytes) {
   const std::string plain = d.file("plain.wav");
   test::sf_write_file(plain, test::sine(440.0, 0.5, 1.0, kRate), kRate, 1, SF_FORMAT_WAV | SF_FORMAT_PCM_16);
-  const std::string b = slurp(plain);
+  const std::string b = test::read_bytes(plain);
   const std::size_t fmt_end = 12 + 8 + 16;  // RIFF header, then "fmt " and its 16 bytes, as libsndfile writes them
   if (b.compare(12, 4, "fmt ") != 0) throw std::runtime_error("unexpected WAV layout");
   auto le32 = [](std::uint32_t v) { return std::string{char(v), char(v >> 8), char(v >> 16), char(v >> 24)}; };
@@ -204,7 +162,7 @@ TEST(PipeInput, AStartWithoutAudioInItsFirstMegabyteIsReadWhole) {
     const std::uint32_t n = 2u << 20;
     const std::string tag = std::string("ID3\x03\x00\x00", 6) + char((n >> 21) & 0x7F) + char((n >> 14) & 0x7F) +
                             char((n >> 7) & 0x7F) + char(n & 0x7F) + std::string(n, '\0');
-    inputs.push_back(tag + slurp(mp3));
+    inputs.push_back(tag + test::read_bytes(mp3));
   }
   for (std::size_t i = 0; i < inputs.size(); ++i) {
     const std::string file = d.file("input" + std::to_string(i)), fifo = d.file("fifo" + std::to_string(i));
@@ -212,7 +170,7 @@ TEST(PipeInput, AStartWithoutAudioInItsFirstMegabyteIsReadWhole) {
     const auto want = test::decode_all(file);
     ASSERT_GT(want.size(), std::size_t(kRate / 2)) << i;
     ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-    FifoWriter writer(fifo, inputs[i]);
+    test::FifoWriter writer(fifo, inputs[i]);
     std::vector<float> got;
     EXPECT_EQ(test::error_of([&] { got = test::decode_all(fifo); }), "") << i;
     EXPECT_EQ(got, want) << i;
@@ -225,7 +183,7 @@ TEST(PipeInput, LivePlaysAFifoAsItArrivesNotWhole) {
   test::TempDir d;
   const std::string wav = d.file("song.wav"), fifo = make_fifo(d);
   test::sf_write_file(wav, test::sine(440.0, 0.5, 4.0, kRate), kRate, 1, SF_FORMAT_WAV | SF_FORMAT_PCM_16);
-  const std::string bytes = slurp(wav);
+  const std::string bytes = test::read_bytes(wav);
   std::atomic<bool> first_block{false}, rest_written{false};
   std::signal(SIGPIPE, SIG_IGN);
   std::thread writer([&] {
@@ -265,10 +223,10 @@ TEST(PipeInput, LivePlaysAFifoAsItArrivesNotWhole) {
 // (riff_check.hpp): on a pipe it is refused as the file is, not opened.
 TEST(PipeInputErrors, AWavLibsndfileWouldLoopOnIsRefusedOnAPipeToo) {
   test::TempDir d;
-  const std::string bad = slurp(std::string(ROBODANCE_SOURCE_DIR) + "/fuzz/regressions/audio_decoder/list_entry_size_wraps.wav");
+  const std::string bad = test::read_bytes(std::string(ROBODANCE_SOURCE_DIR) + "/fuzz/regressions/audio_decoder/list_entry_size_wraps.wav");
   ASSERT_FALSE(bad.empty());
   const std::string fifo = make_fifo(d);
-  FifoWriter writer(fifo, bad);
+  test::FifoWriter writer(fifo, bad);
   const std::string e = test::error_of([&] { audio::Decoder dec(fifo); });
   EXPECT_EQ(e.rfind(fifo + ": malformed WAV: the LIST chunk", 0), 0u) << e;
 }

@@ -1,10 +1,17 @@
 /// \file sndfile_fixture.hpp
 /// Shared by the audio tests: signals with known answers, files in every
 /// format written with libsndfile itself (independent of robodance's own
-/// writer), and the measurements the tests compare (frequency, amplitude).
+/// writer) or converted by the ffmpeg command, a FIFO fed from a thread, and
+/// the measurements the tests compare (frequency, amplitude).
 #pragma once
+#include <fcntl.h>
 #include <sndfile.h>
+#include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
@@ -13,9 +20,11 @@
 #include <span>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "robodance/audio/decoder.hpp"
+#include "support/test_support.hpp"
 
 namespace robodance::test {
 
@@ -73,6 +82,66 @@ inline void write_bytes(const std::string& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary) << bytes;
 }
 
+inline std::string read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+inline bool have_ffmpeg() {
+  static const bool have = run_command("command -v ffmpeg").status == 0;
+  return have;
+}
+
+/// Runs `ffmpeg ARGS`; "" when it succeeds, else its status and stderr.
+inline std::string ffmpeg(const std::string& args) {
+  const auto r = run_command("ffmpeg -loglevel error -nostdin -y " + args);
+  return r.status == 0 ? "" : "ffmpeg " + args + " failed (" + std::to_string(r.status) + "): " + r.err;
+}
+
+/// ffmpeg -i IN OPTIONS OUT (codec options); "" when it succeeds.
+inline std::string ffmpeg_convert(const std::string& in, const std::string& options, const std::string& out) {
+  return ffmpeg("-i '" + in + "' " + options + " '" + out + "'");
+}
+
+/// Writes `bytes` into a FIFO from a thread of its own (the reader opens the
+/// other end), counting what the reader took before it stopped.
+class FifoWriter {
+ public:
+  FifoWriter(const std::string& fifo, std::string bytes) : bytes_(std::move(bytes)) {
+    std::signal(SIGPIPE, SIG_IGN);  // a reader that stops early: EPIPE, not the test's end
+    thread_ = std::thread([this, fifo] {
+      // Non-blocking until a reader comes (ENXIO before), for at most 60 s:
+      // code that never opens the pipe fails the test, it does not hang it.
+      int fd = -1;
+      for (int tries = 0; fd < 0 && tries < 6000; ++tries) {
+        fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);
+        if (fd < 0) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+      if (fd < 0) return;
+      ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+      while (written_ < bytes_.size()) {
+        const ssize_t n = ::write(fd, bytes_.data() + written_, std::min<std::size_t>(bytes_.size() - written_, 65536));
+        if (n <= 0) break;
+        written_ += std::size_t(n);
+      }
+      ::close(fd);
+    });
+  }
+  ~FifoWriter() { join(); }
+  FifoWriter(const FifoWriter&) = delete;
+  FifoWriter& operator=(const FifoWriter&) = delete;
+  /// Waits for the writer; the bytes the reader took.
+  std::size_t join() {
+    if (thread_.joinable()) thread_.join();
+    return written_;
+  }
+
+ private:
+  std::string bytes_;
+  std::atomic<std::size_t> written_{0};
+  std::thread thread_;
+};
+
 inline std::string random_bytes(std::size_t n, unsigned seed) {
   std::mt19937 rng(seed);
   std::string s(n, '\0');
@@ -113,3 +182,6 @@ inline double max_abs(std::span<const float> x) {
 }
 
 }  // namespace robodance::test
+
+#define REQUIRE_FFMPEG() \
+  if (!::robodance::test::have_ffmpeg()) GTEST_SKIP() << "the ffmpeg command is absent (Debian: apt install ffmpeg)"

@@ -181,6 +181,10 @@ struct AvDecoder::Impl {
   std::optional<std::int64_t> ts_origin;   // the stream's timestamp of frame 0, in frames
   std::int64_t silenced = 0;
   bool flushed = false, finished = false;
+  // The container counts the stream's frames exactly (MP4's sample-rate time
+  // base), so what decodes past that count, up to a codec frame, is the
+  // encoder's padding of its last frame (FFmpeg 5.1 does not trim it).
+  bool trim_to_length = false;
 
   Impl(const std::string& open_path, std::string display_name);
   ~Impl() { av_channel_layout_uninit(&swr_layout); }
@@ -200,6 +204,7 @@ struct AvDecoder::Impl {
   std::int64_t estimate_frames() const;
 
   std::size_t take(std::span<float> out);
+  std::size_t ready_frames();
   void refill();
   void feed();
   void fill_silence(std::int64_t n, std::int64_t max_frames);
@@ -219,6 +224,7 @@ AvDecoder::Impl::Impl(const std::string& open_path, std::string display_name) : 
   format = short_format_name(input_format->name, webm);
   open_stream();
   frames = estimate_frames();
+  trim_to_length = stream->duration > 0 && av_cmp_q(stream->time_base, AVRational{1, rate}) == 0;
 }
 
 // Probes before any demuxer parses the file, so that one off the list never
@@ -306,13 +312,14 @@ std::size_t AvDecoder::Impl::take(std::span<float> out) {
   const std::size_t want = out.size() / ch;
   std::size_t done = 0;
   while (done < want) {
-    if (taken == pending.size()) {
-      pending.clear();
+    if (ready_frames() == 0) {
+      // Keeps a held-back tail (ready_frames) at the front for the next refill.
+      pending.erase(pending.begin(), pending.begin() + std::ptrdiff_t(taken));
       taken = 0;
       refill();
-      if (pending.empty()) break;
+      if (ready_frames() == 0) break;
     }
-    const std::size_t n = std::min(want - done, (pending.size() - taken) / ch);
+    const std::size_t n = std::min(want - done, ready_frames());
     std::copy_n(pending.begin() + std::ptrdiff_t(taken), n * ch, out.begin() + std::ptrdiff_t(done * ch));
     taken += n * ch;
     done += n;
@@ -320,9 +327,25 @@ std::size_t AvDecoder::Impl::take(std::span<float> out) {
   return done;
 }
 
+// Frames of pending that may be handed out: all but what runs past the
+// stated length, held until the end says whether it is padding (dropped)
+// or the length was wrong (more than a codec frame past it: all handed out).
+std::size_t AvDecoder::Impl::ready_frames() {
+  const std::size_t ch = std::size_t(channels);
+  const std::int64_t over = produced - frames;
+  if (trim_to_length && over > std::int64_t(std::max(codec->frame_size, largest_frame))) trim_to_length = false;
+  if (trim_to_length && over > 0 && finished) {
+    pending.resize(pending.size() - std::size_t(over) * ch);
+    produced = frames;
+    trim_to_length = false;
+  }
+  const std::size_t held = trim_to_length && over > 0 ? std::size_t(over) : 0;
+  return (pending.size() - taken) / ch - held;
+}
+
 // Decodes until pending holds samples or the stream is done.
 void AvDecoder::Impl::refill() {
-  while (pending.empty() && !finished) {
+  while (ready_frames() == 0 && !finished) {
     const int r = avcodec_receive_frame(codec.get(), frame.get());
     if (r == AVERROR(EAGAIN)) {
       if (flushed) finished = true;  // cannot happen after the flush; would loop for ever if it did
@@ -347,7 +370,7 @@ void AvDecoder::Impl::refill() {
 
 // Sends the decoder the next packet of the stream, or the flush at the end.
 void AvDecoder::Impl::feed() {
-  while (!flushed && !finished && pending.empty()) {
+  while (!flushed && !finished && ready_frames() == 0) {
     const int r = av_read_frame(fmt.get(), packet.get());
     if (r < 0) {
       // A read error ends the stream as EOF would (the demuxer cannot resync), but it is damage.

@@ -38,10 +38,12 @@ class AvDecoder {
   int sample_rate() const;  ///< [Hz], within kMinSampleRate..kMaxSampleRate
   int channels() const;     ///< >= 1; the count of the stream's first frames, kept for the whole file
   /// Per channel, from the stream's or the container's duration; 0 when the
-  /// file does not say. An estimate: M4A gives the exact length, but even
-  /// then AAC decodes up to 1023 frames more (FFmpeg 5.1 does not trim the
-  /// encoder's padding of the last frame); WebM/Matroska round to their
-  /// timestamps; raw streams (ADTS, AC-3) are guessed from the bit rate.
+  /// file does not say. An estimate but for M4A, whose exact length read()
+  /// keeps to: up to a codec frame decoded past it is the encoder's padding
+  /// of the last frame, which FFmpeg 5.1 does not trim (more than a frame
+  /// past it means the length was wrong, and all of it is read).
+  /// WebM/Matroska round to their timestamps; raw streams (ADTS, AC-3) are
+  /// guessed from the bit rate.
   std::int64_t frames() const;
   /// The container: "m4a" (the MP4/QuickTime family, video included),
   /// "webm", "matroska", "asf" (WMA/WMV), "aac" (ADTS), "ac3", "eac3", "dts",

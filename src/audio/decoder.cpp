@@ -344,8 +344,8 @@ struct Decoder::Impl {
     return std::max(kLengthToleranceS * info.sample_rate, 2.0 * av->codec_frame_frames());
   }
 
-  // The file's own length is an estimate here (AAC decodes up to a frame
-  // past it), so only what is missing is judged, as for libsndfile's files.
+  // The file's own length is an estimate here (WebM rounds it, a raw stream
+  // guesses it), so only what is missing is judged, as for libsndfile's files.
   void finish_av() {
     ended = true;
     const int rate = info.sample_rate;

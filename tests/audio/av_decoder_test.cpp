@@ -103,7 +103,8 @@ TEST(AvDecoder, AlacInM4aIsLossless) {
 }
 
 // The encoder's 1024 (or 2112) priming samples are trimmed by the container's
-// edit list: the clicks come out where they went in.
+// edit list, and the padding of its last frame by the stated length: as many
+// frames come out as went in, and the clicks come out where they went in.
 TEST(AvDecoder, AacInM4aKeepsLengthAndTiming) {
   REQUIRE_FFMPEG();
   TempDir dir;
@@ -119,8 +120,8 @@ TEST(AvDecoder, AacInM4aKeepsLengthAndTiming) {
   EXPECT_EQ(d.encoding(), "aac");
   const auto got = read_all(d, 4096);
   const long original = long(written.size() / 2), decoded = long(got.size() / 2);
-  EXPECT_NEAR(decoded, original, 1024);
-  EXPECT_NEAR(d.frames(), original, 1024);
+  EXPECT_EQ(decoded, original);
+  EXPECT_EQ(d.frames(), original);
   EXPECT_EQ(d.damaged_packets(), 0);
 
   const auto beats = test::beat_grid(120.0, kSeconds, 0.25);
@@ -131,6 +132,33 @@ TEST(AvDecoder, AacInM4aKeepsLengthAndTiming) {
     ASSERT_GE(onsets[k], 0) << "click " << k << " not found";
     EXPECT_NEAR(onsets[k], truth[k], 0.002 * kRate) << "click " << k << " at " << beats[k] << " s";
   }
+}
+
+// A length the container states wrongly (its media header cut to half) is
+// not taken for the encoder's padding: the audio past it still comes out.
+TEST(AvDecoder, AStatedLengthShortByMoreThanAFrameCutsNothing) {
+  REQUIRE_FFMPEG();
+  TempDir dir;
+  const std::string wav = dir.file("in.wav"), m4a = dir.file("out.m4a");
+  const auto written = stereo_signal();
+  write_wav(wav, written, kRate, 2, true);
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a aac -b:a 192k", m4a), "");
+  std::string bytes = read_bytes(m4a);
+  // mdhd: size, 'mdhd', version 0 and flags, two dates, time scale, duration.
+  const std::size_t at = bytes.find("mdhd");
+  ASSERT_NE(at, std::string::npos);
+  ASSERT_EQ(bytes[at + 4], '\0') << "a version-1 mdhd";
+  const std::size_t duration_at = at + 4 + 4 + 8 + 4;
+  std::uint32_t duration = 0;
+  for (int k = 0; k < 4; ++k) duration = (duration << 8) | std::uint8_t(bytes[duration_at + std::size_t(k)]);
+  duration /= 2;
+  for (int k = 3; k >= 0; --k, duration >>= 8) bytes[duration_at + std::size_t(k)] = char(duration & 0xFF);
+  write_bytes(m4a, bytes);
+
+  AvDecoder d(m4a, "song.m4a");
+  ASSERT_LT(d.frames(), long(written.size() / 2) * 3 / 4) << "the cut header was not read";
+  const long decoded = long(read_all(d, 4096).size() / 2);
+  EXPECT_NEAR(decoded, long(written.size() / 2), 1024);
 }
 
 struct LossyCase {

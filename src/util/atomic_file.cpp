@@ -66,6 +66,10 @@ AtomicFile::AtomicFile(fs::path target) : target_(std::move(target)) {
     return;
   }
   replace_ = follow_links(target_);
+  // A rename needs only the folder's permission, so it would replace a file
+  // its owner made read-only; the shell's `>` and cp refuse, and so do we.
+  if (exists && ::access(replace_.c_str(), W_OK) != 0 && errno == EACCES)
+    throw Error(target_.string(), "cannot write here (the file is read-only)");
   fs::path dir = replace_.parent_path();
   if (dir.empty()) dir = ".";
   // mkstemp gives a unique name, so two writers never share a temp file;
@@ -76,8 +80,17 @@ AtomicFile::AtomicFile(fs::path target) : target_(std::move(target)) {
   std::string tmpl = (dir / name).string();
   const int fd = mkstemp(tmpl.data());
   if (fd < 0) throw Error(target_.string(), "cannot write in " + dir.string() + " (" + std::strerror(errno) + ")");
-  // mkstemp makes the file 0600; the user's file gets the usual 0666 & ~umask.
-  ::fchmod(fd, 0666 & ~process_umask());
+  if (exists) {
+    // The file replaced keeps who owns it and who may read it (a private
+    // 0600 file stays private). Giving a file away needs root, so a user
+    // replacing another's group-writable file becomes its owner, as with
+    // an editor's save.
+    [[maybe_unused]] const int owned = ::fchown(fd, st.st_uid, st.st_gid);
+    ::fchmod(fd, st.st_mode & 0777);
+  } else {
+    // mkstemp makes the file 0600; a new file gets the usual 0666 & ~umask.
+    ::fchmod(fd, 0666 & ~process_umask());
+  }
   ::close(fd);
   temp_ = tmpl;
 }

@@ -3,6 +3,7 @@
 
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <fstream>
@@ -141,4 +142,64 @@ TEST(AtomicFile, DashAndDevStdoutAreStandardOutputInPlace) {
   robodance::test::TempDir dir;
   AtomicFile plain(dir.file("plain.txt"));
   EXPECT_FALSE(plain.direct());
+}
+
+// A private file stays private, and a file another user owns stays theirs:
+// replacing it is not a chance to change who may read it.
+TEST(AtomicFile, AReplacedFileKeepsItsModeAndOwner) {
+  robodance::test::TempDir dir;
+  const fs::path p = dir.file("private.txt");
+  write_text_atomic(p, "old");
+  ASSERT_EQ(::chmod(p.c_str(), 0600), 0);
+  const bool root = is_root();
+  if (root) {
+    ASSERT_EQ(::chown(p.c_str(), 1000, 1000), 0);
+  }
+  write_text_atomic(p, "new");
+  struct stat st {};
+  ASSERT_EQ(::stat(p.c_str(), &st), 0);
+  EXPECT_EQ(slurp(p), "new");
+  EXPECT_EQ(st.st_mode & 07777, 0600u);
+  if (root) {
+    EXPECT_EQ(st.st_uid, 1000u);
+    EXPECT_EQ(st.st_gid, 1000u);
+  }
+}
+
+// A rename needs only the folder's permission; the file's own read-only
+// mode must still be honoured (as root it is not: root may write any file).
+TEST(AtomicFile, AReadOnlyFileIsRefusedAndKept) {
+  robodance::test::TempDir dir;
+  const fs::path p = dir.file("ro.txt");
+  write_text_atomic(p, "keep");
+  ASSERT_EQ(::chmod(p.c_str(), 0444), 0);
+  auto attempt = [&]() -> int {  // 0: refused with the message, 1: replaced, 2: another error
+    try {
+      write_text_atomic(p, "lost");
+      return 1;
+    } catch (const robodance::Error& e) {
+      return std::string(e.what()) == p.string() + ": cannot write here (the file is read-only)" ? 0 : 2;
+    }
+  };
+  int outcome = -1;
+  if (!is_root()) {
+    outcome = attempt();
+  } else {
+    // As an unprivileged user who owns the folder but not the right to write the file.
+    ASSERT_EQ(::chown(dir.path().c_str(), 65534, 65534), 0);
+    ASSERT_EQ(::chown(p.c_str(), 65534, 65534), 0);
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      if (::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(3);
+      ::_exit(attempt());
+    }
+    int status = 0;
+    ASSERT_EQ(::waitpid(child, &status, 0), child);
+    ASSERT_TRUE(WIFEXITED(status));
+    outcome = WEXITSTATUS(status);
+  }
+  EXPECT_EQ(outcome, 0) << "1: replaced, 2: another message, 3: could not drop root";
+  EXPECT_EQ(slurp(p), "keep");
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator{}), 1);
 }

@@ -18,6 +18,8 @@ namespace robodance::util {
 /// `/proc/self/fd` names, and `-` (standard output) are written directly:
 /// renaming over them would destroy them (as root, `/dev/null` itself). A
 /// symbolic link is followed: its final target is replaced, the link stays.
+/// A regular file replaced keeps its owner, group and permission bits; one
+/// this process may not write (read-only to it) is refused, not replaced.
 class AtomicFile {
  public:
   explicit AtomicFile(std::filesystem::path target);  ///< throws Error("TARGET: cannot write here (...)")

@@ -18,6 +18,8 @@
 #include <system_error>
 
 #include "av_decoder.hpp"
+#include "mpeg_frames.hpp"
+#include "mpeg_view.hpp"
 #include "mpeg_check.hpp"
 #include "pipe_head.hpp"
 #include "quiet_stderr.hpp"
@@ -185,6 +187,12 @@ constexpr double kMinHeldFraction = 0.1;
 // patchwork are not the song's either.
 constexpr double kMaxMissingFraction = 0.5;
 
+// Holes in an MP3 (stretches with no frame header) past which the damage is
+// throughout, and the file a patchwork of scraps: more than this many, and
+// more than this many a second of the song.
+constexpr double kMaxHolesAnyway = 8;
+constexpr double kMaxHolesPerSecond = 0.5;
+
 // Samples in an MPEG-1 Layer III frame, the most one damaged frame spoils.
 constexpr std::size_t kMpegFrameFrames = 1152;
 
@@ -219,6 +227,15 @@ struct Decoder::Impl {
   std::string read_error;        // libsndfile's reason for the last failed read
   int retries = 0, resyncs = 0;
   bool ended = false;
+  // A damaged MP3 whose frames were mapped (mpeg_frames.hpp): from the run
+  // after the damage on, each run is decoded on its own (mpeg_view.hpp) and
+  // put at its place in the song, the frames the damage took as silence.
+  std::optional<detail::MpegMap> map;
+  bool map_tried = false;
+  std::unique_ptr<detail::MpegView> view;
+  std::int64_t cursor = 0;     // the next frame of the song (the map's count) to decode
+  std::int64_t view_left = 0;  // samples the open view still owes
+  int views = 0;
   std::unique_ptr<detail::Spool> spool;  // a pipe's bytes, when the input is one
   std::unique_ptr<detail::AvDecoder> av;  // FFmpeg, for what libsndfile does not read
   std::string source;                    // what is opened: the path, or the spool
@@ -380,18 +397,33 @@ struct Decoder::Impl {
         position += std::int64_t(n);
         return n;
       }
-      const sf_count_t got = read_file(out, frames);
+      if (map_tried && map && !file) {
+        if (const std::size_t n = read_runs(out, frames); n > 0 || ended) return n;
+        continue;
+      }
+      sf_count_t got = read_file(out, frames);
       if (got > 0) {
         // libFLAC skips a damaged frame and goes on; libsndfile flags the read
         if (sf_error(file) != SF_ERR_NO_ERROR) {
           read_error = sf_strerror(file);
           note_damage();
         }
+        // Past the end of a run, libmpg123 has gone on to the next one
+        // without the frames between, early by them: those samples are
+        // decoded again at their place.
+        bool leave = false;
+        if (mpeg && damage_at)
+          if (const auto end = end_of_run_at(position); end && position + got > *end) {
+            got = *end - position;
+            leave = true;
+          }
         const std::int64_t garbage = mpeg ? silence_garbage(out, std::size_t(got)) : 0;
         position += got;
         decoded += got - garbage;
         retries = 0;
-        return static_cast<std::size_t>(got);
+        if (leave) leave_file_for_runs();
+        if (got > 0) return static_cast<std::size_t>(got);
+        continue;
       }
       if (got < 0 || sf_error(file) != SF_ERR_NO_ERROR) {
         read_error = sf_strerror(file);
@@ -399,10 +431,123 @@ struct Decoder::Impl {
         if (++retries <= kMaxReadRetries) continue;
       }
       retries = 0;
+      // Short of an exact length is damage too: libmpg123 may end at a
+      // damaged header without a word.
+      if (mpeg && (damage_at || (exact_length && position < info.frames)) && use_map()) {
+        note_damage();
+        leave_file_for_runs();
+        continue;
+      }
       if (resync(out)) continue;
       finish();
       return 0;
     }
+  }
+
+  // The map of a damaged MP3's frames, made once; false when it has no
+  // second run to go on to (no hole, or frames it cannot follow).
+  bool use_map() {
+    if (!map_tried) {
+      map_tried = true;
+      if (regular) map = look_at_regular_file(source, detail::mpeg_map).value_or(std::nullopt);
+      if (map && (map->runs.size() < 2 || map->sample_rate != info.sample_rate)) map.reset();
+      const int holes = map ? int(map->runs.size()) - 1 : 0;
+      const double length_s = double(info.frames) / info.sample_rate;
+      if (holes > std::max(kMaxHolesAnyway, kMaxHolesPerSecond * length_s))
+        fail("damaged throughout: " + std::to_string(holes) + " stretches of unreadable data in " +
+             seconds(info.frames, info.sample_rate) + " s; too little is left to analyse");
+    }
+    return map.has_value();
+  }
+
+  // Where a frame of the map starts among the samples libmpg123 hands out.
+  std::int64_t sample_of(std::int64_t frame) const {
+    return std::max<std::int64_t>(frame * map->samples_per_frame - map->start_trim, 0);
+  }
+
+  // The end (in samples) of the run holding `at`, when a hole follows it.
+  std::optional<std::int64_t> end_of_run_at(std::int64_t at) {
+    if (!use_map()) return std::nullopt;
+    for (std::size_t k = 0; k + 1 < map->runs.size(); ++k) {
+      const std::int64_t end = sample_of(map->runs[k].first_frame + map->runs[k].frames);
+      if (end > at) return end;
+    }
+    return std::nullopt;
+  }
+
+  // From here on the runs are read each on its own, from the first frame
+  // boundary at or after what has been handed out.
+  void leave_file_for_runs() {
+    sf_close(file);
+    file = nullptr;
+    const std::int64_t spf = map->samples_per_frame;
+    cursor = (position + map->start_trim + spf - 1) / spf;
+  }
+
+  // Decodes the run holding `cursor` (or the next one) through a view of
+  // its frames, after silence for what lies between.
+  std::size_t read_runs(float* out, std::size_t frames) {
+    if (view) {
+      sf_count_t got = 0;
+      {
+        detail::QuietStderr quiet(mpg123_said);
+        got = sf_readf_float(view->file(), out, sf_count_t(std::min<std::int64_t>(std::int64_t(frames), view_left)));
+      }
+      take_mpg123_lines();
+      if (got > 0) {
+        const std::int64_t garbage = silence_garbage(out, std::size_t(got));
+        position += got;
+        decoded += got - garbage;
+        view_left -= got;
+        return std::size_t(got);
+      }
+      // Ended short of its count: damage inside the run; on past the frame it is in.
+      const bool short_end = view_left > 0;
+      view.reset();
+      if (short_end) {
+        note_damage();
+        cursor = (position + map->start_trim) / map->samples_per_frame + 1;
+      }
+      return 0;
+    }
+    const auto run = std::find_if(map->runs.begin(), map->runs.end(),
+                                  [&](const detail::MpegRun& r) { return r.first_frame + r.frames > cursor; });
+    // Each run may need a view and a second after damage inside it.
+    const int max_views = kMaxResyncs + 2 * int(map->runs.size());
+    if (run == map->runs.end() || views >= max_views || (exact_length && sample_of(cursor) >= info.frames)) {
+      finish();
+      return 0;
+    }
+    cursor = std::max(cursor, run->first_frame);
+    ++views;
+    view = std::make_unique<detail::MpegView>(source, *map, *run, cursor - run->first_frame);
+    const std::int64_t owed = (run->first_frame + run->frames - cursor) * map->samples_per_frame;
+    const std::int64_t start = sample_of(cursor);
+    cursor = run->first_frame + run->frames;
+    SF_INFO vi{};
+    if (!view->file() || sf_command(view->file(), SFC_GET_CURRENT_SF_INFO, &vi, sizeof vi) != 0 || vi.frames <= 0 ||
+        vi.channels != info.channels) {
+      view.reset();  // the run is lost: its time is silence
+      note_damage();
+      return 0;
+    }
+    // libmpg123 trims its decoder's delay from the view's start: the view's
+    // first sample is that much after the run's.
+    const std::int64_t lead = std::clamp<std::int64_t>(owed - vi.frames, 0, map->samples_per_frame);
+    view_left = std::min<std::int64_t>(vi.frames, owed - lead);
+    if (exact_length) view_left = std::min(view_left, info.frames - (start + lead));
+    if (view_left <= 0) {
+      view.reset();
+      return 0;
+    }
+    gap = start + lead - position;
+    if (gap < 0) {
+      // a frame boundary before what was handed out: its first samples again
+      if (sf_seek(view->file(), -gap, SEEK_SET) < 0) view.reset();
+      view_left += gap;
+      gap = 0;
+    }
+    return 0;
   }
 
   sf_count_t read_file(float* out, std::size_t frames) {

@@ -447,8 +447,9 @@ std::string without_length_tag(std::string mp3) {
 
 // 400 bytes of 0xff at a fifth and at half of an MP3: libmpg123 resyncs to a
 // false frame header there and, at libsndfile's bidding, ends the stream
-// (libsndfile alone reads 0.4 s and 1.4 s of the 3 s). Reopened and sought
-// past the damage, all but a few frames read; one warning names the file,
+// (libsndfile alone reads 0.4 s and 1.4 s of the 3 s). The frames after the
+// damage are decoded at their place (mpeg_damage_test.cpp), all but a few
+// frames read; one warning names the file,
 // and libmpg123's "[src/libmpg123/...] error:" lines stay off the terminal.
 TEST(DecoderDamage, ACorruptMp3IsReadPastTheDamageWithOneWarningAndNoLibraryChatter) {
   if (!can_write_mp3()) GTEST_SKIP() << "this libsndfile cannot write MP3";
@@ -470,19 +471,37 @@ TEST(DecoderDamage, ACorruptMp3IsReadPastTheDamageWithOneWarningAndNoLibraryChat
   }
 }
 
-// Damage throughout (every 53rd byte flipped past the tag): what decodes is
-// a patchwork of scraps, refused rather than analysed.
+// Damage throughout (100 bytes zeroed in every 500 past the tag, a hole at
+// nearly every frame): what decodes is a patchwork of scraps, refused rather
+// than analysed.
 TEST(DecoderDamage, AnMp3DamagedThroughoutIsRefused) {
   if (!can_write_mp3()) GTEST_SKIP() << "this libsndfile cannot write MP3";
   TempDir dir;
   std::string bad = mp3_bytes(dir);
-  for (std::size_t k = 1024; k < bad.size(); k += 53) bad[k] = char(~bad[k]);
+  for (std::size_t k = 1024; k + 100 < bad.size(); k += 500) bad.replace(k, 100, std::string(100, '\0'));
   const std::string path = dir.file("ruined.mp3");
   test::write_bytes(path, bad);
   const Watched w = read_watched(path);
-  EXPECT_EQ(w.error.rfind(path + ": damaged: ", 0), 0u) << w.error;
-  EXPECT_NE(w.error.find(" s of the 3.0 s of audio the header promises cannot be decoded; too little is left to analyse"),
-            std::string::npos) << w.error;
+  EXPECT_EQ(w.error.rfind(path + ": damaged throughout: ", 0), 0u) << w.error;
+  EXPECT_NE(w.error.find(" stretches of unreadable data in 3.0 s; too little is left to analyse"), std::string::npos)
+      << w.error;
+  EXPECT_EQ(w.stderr_text, "");
+}
+
+// Bytes flipped throughout (every 53rd) leave most frame headers whole:
+// libmpg123 decodes the frames, and the timeline holds their length.
+TEST(DecoderDamage, AnMp3WithBytesFlippedThroughoutKeepsItsLength) {
+  if (!can_write_mp3()) GTEST_SKIP() << "this libsndfile cannot write MP3";
+  TempDir dir;
+  std::string bad = mp3_bytes(dir);
+  for (std::size_t k = 1024; k < bad.size(); k += 53) bad[k] = char(~bad[k]);
+  const std::string path = dir.file("flipped.mp3");
+  test::write_bytes(path, bad);
+  const Watched w = read_watched(path);
+  EXPECT_EQ(w.error, "");
+  ASSERT_EQ(w.warnings.size(), 1u);
+  EXPECT_EQ(w.warnings[0].rfind(path + ": damaged: ", 0), 0u) << w.warnings[0];
+  EXPECT_EQ(w.frames, std::size_t(3 * kRate));
   EXPECT_EQ(w.stderr_text, "");
 }
 

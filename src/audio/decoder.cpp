@@ -178,10 +178,13 @@ constexpr int kMaxResyncs = 64;
 constexpr double kLengthToleranceS = 0.05;
 // A file cut short holds good audio, only less of it: analysed unless under
 // this fraction of what the header promises is there (0.8 s of a 30 s song
-// gives a tempo, but not the song's). Not for WAV and AIFF, whose data size
-// is a placeholder (0xFFFFFFFF) in a recording written as a stream:
-// libsndfile gives them the length the file holds (check_truncation).
+// gives a tempo, but not the song's).
 constexpr double kMinHeldFraction = 0.1;
+// A WAV or AIFF data size at least this (2 GiB less 64 KiB) in a file that
+// holds less is a recording written as a stream, whose writer could not go
+// back to fill in the size (0xFFFFFFFF, 0x7FFFFFFF): no promise to hold it
+// to. libsndfile gives such a file the length it holds.
+constexpr long long kStreamPlaceholderBytes = 0x7FFF0000LL;
 // A file damaged throughout decodes in scraps between the skipped stretches:
 // refused when more than this fraction of it is missing, as the beats of a
 // patchwork are not the song's either.
@@ -312,6 +315,7 @@ struct Decoder::Impl {
     sf_command(file, SFC_GET_LOG_INFO, log, sizeof log);
     std::istringstream lines(log);
     for (std::string l; std::getline(lines, l);) {
+      l.erase(0, l.find_first_not_of(' '));  // AIFF's chunk lines are indented
       if (l.rfind("data : ", 0) != 0 && l.rfind("SSND : ", 0) != 0) continue;
       long long promised = 0, held = 0;
       if (std::sscanf(l.c_str() + 7, "%lld (should be %lld)", &promised, &held) != 2 || !(promised > held)) continue;
@@ -320,6 +324,14 @@ struct Decoder::Impl {
       const double promised_s = held > 0 ? found_s * double(promised) / double(held) : 0.0;
       if (info.frames == 0) fail("truncated: the header promises audio, the file holds none");
       char msg[160];
+      // A size this large in a file this short is the placeholder of a WAV
+      // written as a stream (no length known), not a promise.
+      const bool placeholder = promised >= kStreamPlaceholderBytes;
+      if (!placeholder && double(held) < kMinHeldFraction * double(promised)) {
+        std::snprintf(msg, sizeof msg, "truncated: only %.1f s of the %.1f s of audio the header promises can be read",
+                      found_s, promised_s);
+        fail(msg);
+      }
       std::snprintf(msg, sizeof msg, "truncated: the header promises %.1f s of audio, the file holds %.1f s; analysing that",
                     promised_s, found_s);
       util::warn(info.path + ": " + msg);

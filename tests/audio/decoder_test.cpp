@@ -256,6 +256,37 @@ TEST(DecoderErrors, ATruncatedWavSaysSoAndReadsWhatIsThere) {
   // Nothing but the header: an error, not an empty analysis.
   test::write_bytes(cut, bytes.substr(0, 44));
   expect_error(cut, "truncated: the header promises audio, the file holds none");
+  // Under a tenth of it: refused, as a cut FLAC or MP3 is.
+  test::write_bytes(cut, bytes.substr(0, 44 + 2 * 800));
+  expect_error(cut, "truncated: only 0.1 s of the 2.0 s of audio the header promises can be read");
+}
+
+// The same for AIFF, whose sound data chunk says its size as a WAV's does.
+TEST(DecoderErrors, AnAiffWithUnderATenthOfItsAudioIsRefused) {
+  TempDir dir;
+  const std::string full = dir.file("full.aiff"), cut = dir.file("cut.aiff");
+  const auto x = test::sine(440.0, 0.5, 2.0, 8000);
+  test::sf_write_file(full, x, 8000, 1, SF_FORMAT_AIFF | SF_FORMAT_PCM_16);
+  const std::string bytes = test::read_bytes(full);
+  test::write_bytes(cut, bytes.substr(0, bytes.size() - 2 * 15200));  // 0.1 s of the 2 s left
+  expect_error(cut, "truncated: only 0.1 s of the 2.0 s of audio the header promises can be read");
+}
+
+// A WAV written as a stream (arecord, ffmpeg to a pipe) cannot go back to
+// fill in its data size and leaves 0xFFFFFFFF there: not a promise, so a
+// short recording is read whole, not refused as cut.
+TEST(DecoderErrors, AStreamedWavWithAPlaceholderSizeIsReadWhole) {
+  TempDir dir;
+  const std::string path = dir.file("streamed.wav");
+  write_wav(path, test::sine(440.0, 0.5, 0.5, 8000), 8000, 1);
+  std::string bytes = test::read_bytes(path);
+  const std::size_t data = bytes.find("data");
+  ASSERT_NE(data, std::string::npos);
+  bytes.replace(data + 4, 4, std::string(4, '\xff'));
+  bytes.replace(4, 4, std::string(4, '\xff'));
+  test::write_bytes(path, bytes);
+  const auto samples = test::decode_all(path);
+  EXPECT_EQ(samples.size(), 4000u);
 }
 
 TEST(DecoderErrors, HeaderWithoutFrames) {

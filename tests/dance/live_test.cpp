@@ -100,6 +100,27 @@ TEST(LiveSession, BeatsOfASteadyTrackThroughTheDevicePath) {
   EXPECT_GT(ahead, int(rec.beats.size()) / 2);
 }
 
+// The paper's tracker predicts up to 1.5 s ahead, so beats announced before
+// the stream ends may lie past its end (a live stream does not say when it
+// will stop). What it still predicts once the stream has ended is announced
+// to no one.
+TEST(LiveSession, NoBeatIsAnnouncedOnceTheStreamHasEnded) {
+  const audio::SynthTrack track = audio::synth_track({.bpm = 120, .duration_s = 20, .seed = 3});
+  const double end_s = double(track.samples.size()) / track.sample_rate;
+  LiveSession session;
+  ASSERT_STREQ(session.tracker_name(), "paper");
+  Recorder rec;
+  session.add_listener(&rec);
+  stream_through_push_source(track, session);
+  ASSERT_TRUE(rec.ended);
+  ASSERT_FALSE(rec.beats.empty());
+  for (const auto& b : rec.beats) {
+    EXPECT_LT(b.known_at_s, end_s) << "a beat at " << b.time_s << " s announced at the end";
+    EXPECT_LT(b.time_s, end_s + 1.5) << "further ahead than the tracker predicts";
+  }
+  EXPECT_GT(rec.beats.back().time_s, end_s - 0.6) << "the beats go on to the end";
+}
+
 // The learned live tracker on a steady tone, then music: neither a beat nor
 // a tempo while only the tone sounds (the tempo was reported on a tone
 // before the onset rule, and beats announced), both once the music starts.

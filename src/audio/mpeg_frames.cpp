@@ -67,6 +67,13 @@ std::optional<Header> parse(const std::uint8_t* b) {
   return h;
 }
 
+// The shortest frame this stream can have: its lowest bit rate, unpadded.
+int smallest_frame_bytes(const Header& h) {
+  const bool mpeg1 = h.version == 3;
+  const int kbps = kBitrates[mpeg1 ? 0 : 1][h.layer - 1][0];
+  return h.layer == 1 ? 12 * kbps * 1000 / h.rate * 4 : h.samples / 8 * kbps * 1000 / h.rate;
+}
+
 std::uint32_t be32(const std::uint8_t* b) {
   return std::uint32_t(b[0]) << 24 | std::uint32_t(b[1]) << 16 | std::uint32_t(b[2]) << 8 | std::uint32_t(b[3]);
 }
@@ -227,6 +234,11 @@ std::optional<MpegMap> mpeg_map(const ReadAt& read_at, std::uint64_t file_size) 
     if (counted < estimated || whole)
       for (double& m : missing) m *= counted / estimated;
   }
+  // A hole holds no more frames than its bytes could: a tag's count is the
+  // file's word, not proof (a damaged one can claim 2^32 frames).
+  const double fewest_bytes = double(smallest_frame_bytes(*first));
+  for (std::size_t k = 0; k < hole_bytes.size(); ++k)
+    missing[k] = std::min(missing[k], std::ceil(double(hole_bytes[k]) / fewest_bytes));
   // cumulative rounding, so that the holes add up to the rounded sum
   double sum = 0;
   std::int64_t placed = 0, next = map.runs.front().frames;

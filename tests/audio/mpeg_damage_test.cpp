@@ -174,6 +174,30 @@ TEST_P(MpegDamage, BytesLostInTheMiddleAreCountedAtTheEnd) {
   EXPECT_LE(map->runs[1].first_frame - (map->runs[0].first_frame + map->runs[0].frames), 2);
 }
 
+// A tag is the file's word, not proof: one claiming 2^31 frames does not
+// put them in a hole of a few hundred bytes (found by fuzzing: hours of
+// silence to decode).
+TEST_P(MpegDamage, AHoleHoldsNoMoreFramesThanItsBytesCould) {
+  if (!can_write_mp3()) GTEST_SKIP() << "this libsndfile cannot write MP3";
+  TempDir dir;
+  std::string bad = clicks_mp3(dir, GetParam());
+  std::size_t tag = bad.find("Info");
+  if (tag == std::string::npos) tag = bad.find("Xing");
+  ASSERT_NE(tag, std::string::npos);
+  ASSERT_TRUE(bad[tag + 7] & 1) << "no frame count";
+  bad.replace(tag + 8, 4, std::string("\x7f\xff\xff\xff", 4));
+  const std::size_t hole = 600;
+  bad.replace(bad.size() / 2, hole, std::string(hole, '\0'));
+  const auto map = map_of(bad);
+  ASSERT_TRUE(map);
+  ASSERT_EQ(map->runs.size(), 2u);
+  const std::int64_t missing = map->runs[1].first_frame - (map->runs[0].first_frame + map->runs[0].frames);
+  EXPECT_GE(missing, 1);
+  // The hole runs from the last whole frame to the next (up to 1044 bytes
+  // each at 320 kbit/s), and no frame at 44.1 kHz is under 104 bytes.
+  EXPECT_LE(missing, std::int64_t((hole + 2 * 1044) / 104 + 1));
+}
+
 // A cut file has no hole: one run, shorter than its tag.
 TEST_P(MpegDamage, ACutMp3IsOneRun) {
   if (!can_write_mp3()) GTEST_SKIP() << "this libsndfile cannot write MP3";

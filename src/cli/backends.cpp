@@ -13,10 +13,16 @@
 namespace robodance::cli {
 
 void add_robot_options(CLI::App* cmd, RobotOptions& o) {
-  cmd->add_option("--urdf", o.urdf, "Another two-armed robot, from its URDF (give its poses with --poses)");
-  cmd->add_option("--urdf-base", o.arms.base_link, "URDF link the arms hang from")->capture_default_str();
-  cmd->add_option("--urdf-left-tip", o.arms.left_tip, "URDF link at the end of the left arm")->capture_default_str();
-  cmd->add_option("--urdf-right-tip", o.arms.right_tip, "URDF link at the end of the right arm")->capture_default_str();
+  auto* urdf =
+      cmd->add_option("--urdf", o.urdf, "Another two-armed robot, from its URDF (give its poses with --poses)");
+  // The links name parts of that URDF: Baxter's model would ignore them.
+  cmd->add_option("--urdf-base", o.arms.base_link, "URDF link the arms hang from")->capture_default_str()->needs(urdf);
+  cmd->add_option("--urdf-left-tip", o.arms.left_tip, "URDF link at the end of the left arm")
+      ->capture_default_str()
+      ->needs(urdf);
+  cmd->add_option("--urdf-right-tip", o.arms.right_tip, "URDF link at the end of the right arm")
+      ->capture_default_str()
+      ->needs(urdf);
 }
 
 robot::Model make_model(const RobotOptions& o) { return o.urdf.empty() ? robot::baxter() : robot::load_urdf(o.urdf, o.arms); }
@@ -46,15 +52,33 @@ bool tie_real_time_clock(robot::Backend& backend, std::function<Seconds()> clock
   return true;
 }
 
-std::string backend_names() {
-  std::string names = "kinematic";
+namespace {
+std::vector<std::string> backend_list() {
+  std::vector<std::string> names{"kinematic"};
 #ifdef ROBODANCE_HAVE_MUJOCO
-  names += ", mujoco";
+  names.emplace_back("mujoco");
 #endif
 #ifdef ROBODANCE_HAVE_ROS
-  names += ", ros";
+  names.emplace_back("ros");
 #endif
   return names;
+}
+}  // namespace
+
+std::string backend_names() {
+  std::string names;
+  for (const std::string& n : backend_list()) names += (names.empty() ? "" : ", ") + n;
+  return names;
+}
+
+CLI::Validator backend_check() {
+  return CLI::Validator(
+      [](std::string& name) -> std::string {
+        for (const std::string& n : backend_list())
+          if (n == name) return {};
+        return "unknown robot backend '" + name + "' (this build has: " + backend_names() + ")";
+      },
+      "BACKEND");
 }
 
 namespace {

@@ -29,6 +29,9 @@ std::unique_ptr<robot::Backend> make_backend(const std::string& name, const robo
 /// The same for Baxter.
 std::unique_ptr<robot::Backend> make_backend(const std::string& name);
 std::string backend_names();
+/// --backend's check: one of backend_names(), else "unknown robot backend
+/// 'NAME' (this build has: ...)" as a usage error, before any work.
+CLI::Validator backend_check();
 
 /// ROS's command-line arguments (name:=value: remappings, __name:=,
 /// __ns:=, _param:=) are taken out of argv before the options are parsed,

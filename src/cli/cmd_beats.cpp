@@ -43,7 +43,7 @@ void add_analysis_options(CLI::App* cmd, BeatOptions& o) {
                 "The causal streaming tracker's beats, as live predicts them: the causal beat network filtered "
                 "forward by the DBN, or with --method paper the paper's two-state model (each beat predicted "
                 "from the past 6 s)");
-  cmd->add_option("-j,--jobs", o.jobs, "Files analysed in parallel")->check(CLI::Range(1, 64))->capture_default_str();
+  cmd->add_option("-j,--jobs", o.jobs, "Files analysed in parallel")->transform(int_range(1, 64))->capture_default_str();
 }
 
 beat::AnalyseConfig analyse_config(const BeatOptions& o) {
@@ -133,8 +133,9 @@ void run_beats(const BeatOptions& o) {
     for (std::size_t i = 0; i < results.size(); ++i) {
       if (!results[i]) continue;
       int k = 0;
-      for (double t : results[i]->times_s)
-        out << (many ? o.files[i] + "," : "") << ++k << "," << util::fixed(t) << "\n";
+      // A name may hold a comma, a quote or a line break: quoted, it stays one field.
+      const std::string file = many ? csv_field(o.files[i]) + "," : std::string();
+      for (double t : results[i]->times_s) out << file << ++k << "," << util::fixed(t) << "\n";
     }
   } else {
     for (std::size_t i = 0; i < results.size(); ++i) {

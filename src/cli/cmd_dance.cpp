@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <sstream>
 
@@ -71,10 +72,31 @@ Track beats_of(const std::string& file, const std::string& method) {
   return t;
 }
 
-robot::PoseSet poses_for(const robot::Model& model, const std::string& poses_file, const RobotOptions& r) {
-  if (poses_file.empty() && !r.urdf.empty()) throw Error(r.urdf, "a robot from a URDF needs its dance poses: --poses FILE");
+// Before any work (the URDF is loaded first): the shipped poses are Baxter's.
+void check_robot_usage(const std::string& poses_file, const RobotOptions& r) {
+  if (poses_file.empty() && !r.urdf.empty())
+    throw UsageError("--urdf", "a robot from a URDF needs its dance poses: --poses FILE");
+}
+
+robot::PoseSet poses_for(const robot::Model& model, const std::string& poses_file) {
   if (poses_file.empty()) return robot::baxter_poses();
   return load_dance_poses(poses_file, model);
+}
+
+// A Q table by its name's extension, whatever its case (the help says
+// ".json, or .csv"; learn::save_qtable's own test takes Q.CSV for JSON).
+void save_table(const learn::QTable& table, const std::string& path) {
+  if (has_extension(path, ".csv"))
+    learn::save_csv(table, path);
+  else
+    learn::save_json(table, path);
+}
+
+learn::QTable load_table(const std::string& path, const robot::PoseSet& poses) {
+  if (!has_extension(path, ".csv")) return learn::load_qtable(path, poses);
+  learn::QTable t = learn::load_csv(path);
+  t.check_matches(poses, path);
+  return t;
 }
 
 learn::LearningResult run_learning(robot::Backend& backend, const robot::PoseSet& poses, const Track& track,
@@ -106,17 +128,26 @@ void add_common(CLI::App* c, std::string& file, std::string& method, std::string
       ->check(CLI::IsMember(beat::method_names()))
       ->capture_default_str();
   c->add_option("--poses", poses, "Pose file (default: the shipped 21 Baxter poses)");
-  c->add_option("--backend", backend, "Robot: " + backend_names())->capture_default_str();
+  c->add_option("--backend", backend, "Robot: " + backend_names())->check(backend_check())->capture_default_str();
 }
 
 void add_learning(CLI::App* c, learn::QLearningConfig& q) {
-  c->add_option("--moves", q.moves, "Moves of learning")->check(CLI::Range(1, 1000000))->capture_default_str();
-  c->add_option("--seed", q.seed, "Random seed (the same seed gives the same table)")->capture_default_str();
+  c->add_option("--moves", q.moves, "Moves of learning")->transform(int_range(1, 1000000))->capture_default_str();
+  c->add_option("--seed", q.seed, "Random seed (the same seed gives the same table)")
+      ->transform(seed_range(std::numeric_limits<std::uint64_t>::max()))
+      ->capture_default_str();
   c->add_option("--alpha", q.alpha, "Learning rate")->check(real_range(0.0, 1.0, true))->capture_default_str();
   c->add_option("--gamma", q.gamma, "Discount factor")->check(real_range(0.0, 0.999))->capture_default_str();
+  // Checked here, so the learner's own check (of its advanced_after) never
+  // answers a value typed as --explore-after.
   c->add_option("--explore-after", q.advanced_after, "Moves of exploration (greedy with p=0.1) before p=0.7")
+      ->transform(int_range(0, 1000000))
       ->capture_default_str();
 }
+
+// The options that say how to learn, which a dance with a given table (--q)
+// would ignore.
+constexpr const char* kLearningOptions[] = {"--moves", "--seed", "--alpha", "--gamma", "--explore-after"};
 
 std::string summary(const learn::LearningResult& r, const Track& t) {
   int plus2 = 0;
@@ -136,7 +167,8 @@ std::string summary(const learn::LearningResult& r, const Track& t) {
 // --save-q was given: beside the choreography, dance.json -> dance.q.json.
 std::string learned_table_path(const std::string& out) {
   std::filesystem::path p(out);
-  if (p.extension() == ".json") p.replace_extension();
+  const std::string ext = p.extension().string();
+  if (ext.size() == 5 && has_extension(ext, ".json")) p.replace_extension();
   return p.string() + ".q.json";
 }
 
@@ -144,12 +176,13 @@ std::string learned_table_path(const std::string& out) {
 constexpr int kInterruptedStatus = 130;
 
 void run_learn(const LearnOptions& o) {
+  check_robot_usage(o.poses_file, o.robot);
   check_outputs({o.file, o.poses_file, o.robot.urdf}, {o.out, o.csv, o.curve_png, o.curve_csv});
   auto backend = make_backend(o.backend, make_model(o.robot));
-  const robot::PoseSet poses = poses_for(backend->model(), o.poses_file, o.robot);
+  const robot::PoseSet poses = poses_for(backend->model(), o.poses_file);
   const Track track = beats_of(o.file, o.method);
   const learn::LearningResult r = run_learning(*backend, poses, track, o.q);
-  learn::save_qtable(r.table, o.out);
+  save_table(r.table, o.out);
   if (!o.csv.empty()) learn::save_csv(r.table, o.csv);
   if (!o.curve_png.empty())
     dance::plot_learning_curve(o.curve_png, r.rewards, o.q.curve_window,
@@ -195,7 +228,26 @@ class PlayAlong final : public robot::Backend {
 };
 #endif
 
+// The combinations CLI11's excludes() and needs() cannot say, refused
+// before any work (a ROS backend connects, learning takes minutes).
+void check_dance_usage(const DanceOptions& o) {
+  check_robot_usage(o.poses_file, o.robot);
+#ifdef ROBODANCE_HAVE_ROS
+  // Learning on the real robot takes real time: 1000 moves is most of an hour.
+  if (o.play && o.q_file.empty())
+    throw UsageError("--play", "needs a learned table (--q q.json from 'robodance learn')");
+  if (o.play && o.backend != "ros")
+    throw UsageError("--play", "needs --backend ros: the '" + o.backend + "' backend dances faster than the music");
+#else
+  if (o.play) throw UsageError("--play", "needs --backend ros, which this build does not have");
+#endif
+  // A simulator is the robot itself: there is no other to learn on.
+  if (o.learn_on_robot && o.backend != "ros")
+    throw UsageError("--learn-on-robot", "learns on a real robot: needs --backend ros");
+}
+
 void run_dance(const DanceOptions& o) {
+  check_dance_usage(o);
   check_outputs({o.file, o.q_file, o.poses_file, o.robot.urdf},
                 {o.out, o.trajectory, o.save_q, o.video.video, o.video.poster});
   check_video_outputs(o.video);
@@ -209,20 +261,14 @@ void run_dance(const DanceOptions& o) {
 #ifdef ROBODANCE_HAVE_ROS
   std::unique_ptr<PlayAlong> along;
   if (o.play) {
-    // Learning on the real robot takes real time: 1000 moves is most of an hour.
-    if (o.q_file.empty()) throw Error("--play", "needs a learned table (--q q.json from 'robodance learn')");
-    if (!backend->real_time())
-      throw Error("--play", "needs --backend ros: the '" + o.backend + "' backend dances faster than the music");
     audio::PlaybackConfig pc;
     pc.device = o.audio_device;
     player = std::make_unique<audio::Player>(o.file, pc);
     along = std::make_unique<PlayAlong>(*backend, *player);
     dancer = along.get();
   }
-#else
-  if (o.play) throw Error("--play", "needs --backend ros, which this build does not have");
 #endif
-  const robot::PoseSet poses = poses_for(backend->model(), o.poses_file, o.robot);
+  const robot::PoseSet poses = poses_for(backend->model(), o.poses_file);
   const Track track = beats_of(o.file, o.method);
   learn::QTable table;
   if (o.q_file.empty()) {
@@ -244,15 +290,15 @@ void run_dance(const DanceOptions& o) {
       // Most of an hour of the robot's time is not thrown away: the table so
       // far is kept, and the dance is not started.
       const std::string kept = !o.save_q.empty() ? o.save_q : learned_table_path(o.out);
-      learn::save_qtable(table, kept);
+      save_table(table, kept);
       std::fprintf(stderr, "robodance: learning interrupted (Ctrl-C) after %zu of %d moves: %s holds the table "
                            "learned so far (dance with --q %s); no dance\n",
                    r.rewards.size(), o.q.moves, kept.c_str(), kept.c_str());
       throw ExitStatus{kInterruptedStatus};
     }
-    if (!o.save_q.empty()) learn::save_qtable(table, o.save_q);
+    if (!o.save_q.empty()) save_table(table, o.save_q);
   } else {
-    table = learn::load_qtable(o.q_file, poses);
+    table = load_table(o.q_file, poses);
   }
   dance::ChoreographyConfig cfg;
   cfg.policy = dance::parse_policy(o.policy);
@@ -293,10 +339,12 @@ void register_robot_commands(CLI::App& app) {
   add_common(c, d.file, d.method, d.poses_file, d.backend);
   add_robot_options(c, d.robot);
   add_learning(c, d.q);
-  c->add_option("--q", d.q_file, "Q table from 'robodance learn' (.json or .csv)");
+  auto* table = c->add_option("--q", d.q_file,
+                               "Q table from 'robodance learn' (.json or .csv), danced as it is: nothing is learned, "
+                               "so the learning's options and --save-q are refused with it");
   c->add_option("--save-q", d.save_q,
-                "Also write the Q table learned first (.json or .csv); where an interrupted --learn-on-robot keeps "
-                "its table (default: OUTPUT with .q.json)");
+                "Also write the Q table learned first (.json or .csv; without --q); where an interrupted "
+                "--learn-on-robot keeps its table (default: OUTPUT with .q.json)");
   c->add_option("-o,--output", d.out, "Choreography JSON to write")->required();
   c->add_option("--trajectory", d.trajectory, "Joint trajectory CSV at 100 Hz (time and the 14 joint angles)");
   c->add_option("--policy", d.policy,
@@ -304,16 +352,30 @@ void register_robot_commands(CLI::App& app) {
                 "greedy: the highest Q value, the paper's dance (it settles into a cycle of 2-4 poses)")
       ->check(CLI::IsMember({"greedy", "varied"}))
       ->capture_default_str();
-  c->add_option("--dance-seed", d.seed, "Seed of the varied policy")->capture_default_str();
+  auto* dance_seed = c->add_option("--dance-seed", d.seed, "Seed of the varied policy")
+                        ->transform(seed_range(std::numeric_limits<std::uint64_t>::max()))
+                        ->capture_default_str();
   add_video_options(c, d.video);
   c->add_flag("--learn-on-robot", d.learn_on_robot,
               "Without --q on a real robot (--backend ros): learn on the robot itself, in real time, as the paper "
               "did (about 40 minutes for 1000 moves); default: learn in its kinematic simulator, then dance on it");
-  c->add_flag("--play", d.play,
-              "Play the track on the sound card and dance to what the room hears (--backend ros)");
+  auto* play = c->add_flag("--play", d.play,
+                           "Play the track on the sound card and dance to what the room hears (--backend ros)");
   c->add_option("--audio-device", d.audio_device,
-                "Output device for --play: an index or part of its name (default: the system's)");
-  c->callback([] { run_dance(d); });
+                "Output device for --play: an index or part of its name (default: the system's)")
+      ->needs(play);
+  // A given table is danced as it is: what would say how to learn it, or
+  // where to save it, would be silently ignored.
+  for (const char* name : kLearningOptions) c->get_option(name)->excludes(table);
+  c->get_option("--save-q")->excludes(table);
+  c->get_option("--learn-on-robot")->excludes(table);
+  c->callback([c, dance_seed] {
+    check_video_usage(c);
+    // The greedy policy draws nothing: a seed for it would be ignored.
+    if (dance_seed->count() > 0 && d.policy == "greedy")
+      throw UsageError("--dance-seed", "seeds the varied policy's draws; --policy greedy has none");
+    run_dance(d);
+  });
 }
 
 }  // namespace robodance::cli

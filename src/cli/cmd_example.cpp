@@ -1,6 +1,8 @@
 // robodance example: the bundled example music, synthesised by the project
 // at an exact tempo (its beat times are known, so the output can be checked).
 
+#include <limits>
+
 #include "common.hpp"
 #include "robodance/audio/decoder.hpp"
 #include "robodance/audio/synth.hpp"
@@ -19,7 +21,9 @@ void register_example_command(CLI::App& app) {
   e->add_option("--bpm-end", bpm_end, "Tempo at the end, for a linear tempo change [BPM]")->check(real_range(30.0, 300.0));
   e->add_option("--duration", cfg.duration_s, "Length [s]")->check(real_range(1.0, 3600.0))->capture_default_str();
   e->add_option("--meter", cfg.beats_per_bar, "Beats per bar (3 or 4)")->check(CLI::IsMember({3, 4}))->capture_default_str();
-  e->add_option("--seed", cfg.seed, "Random seed of the arrangement")->capture_default_str();
+  e->add_option("--seed", cfg.seed, "Random seed of the arrangement")
+      ->transform(seed_range(std::numeric_limits<unsigned>::max()))
+      ->capture_default_str();
   e->add_option("--beats", beats_out, "Also write the true beat times here, one a line");
   e->callback([] {
     check_outputs({}, {out, beats_out});

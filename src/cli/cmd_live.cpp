@@ -1,5 +1,8 @@
 // robodance live: beats of music as it plays (a capture device, a pipe, a
 // file at real speed), tempo changes, and optionally a dance on a backend.
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <ctime>
 #include <iostream>
@@ -34,22 +37,45 @@ struct LiveOptions {
   bool precompute = false;
   bool list_devices = false;
   std::string method = "default";
+  bool speed_given = false;  ///< --speed was on the command line (it plays a file)
 };
 
 audio::LiveInputOptions input_options(const LiveOptions& o) {
   audio::LiveInputOptions in;
   in.input = o.input;
   in.speed = o.speed;
-  if (!o.raw.empty()) {
-    if (o.rate <= 0 || o.channels <= 0) throw Error("--raw", "needs --rate N and --channels N");
-    in.raw = audio::RawFormat{audio::parse_raw_encoding(o.raw), o.rate, o.channels};
-  } else if (o.rate > 0 || o.channels > 0) {
-    throw Error("--rate/--channels", "only describe raw PCM: add --raw s16le|f32le (a WAV stream says its own format)");
-  }
+  if (!o.raw.empty()) in.raw = audio::RawFormat{audio::parse_raw_encoding(o.raw), o.rate, o.channels};
   return in;
 }
 
+// Whether `path` writes where the console does: "-", a name of descriptor 1
+// (/dev/stdout), or the very file or pipe standard output is. A terminal or
+// /dev/null under its own name is a device the two may share.
+bool is_console_output(const std::string& path) {
+  if (path == "-" || path == "/dev/stdout" || path == "/dev/fd/1" || path == "/proc/self/fd/1") return true;
+  struct stat named {}, out {};
+  if (::stat(path.c_str(), &named) != 0 || ::fstat(STDOUT_FILENO, &out) != 0) return false;
+  return !S_ISCHR(named.st_mode) && named.st_dev == out.st_dev && named.st_ino == out.st_ino;
+}
+
+// Before anything opens: the combinations CLI11's needs() cannot say.
+void check_live_usage(const LiveOptions& o) {
+  if (!o.raw.empty() && (o.rate <= 0 || o.channels <= 0)) throw UsageError("--raw", "needs --rate N and --channels N");
+  if (o.raw.empty() && (o.rate > 0 || o.channels > 0))
+    throw UsageError("--rate/--channels",
+                     "only describe raw PCM: add --raw s16le|f32le (a WAV stream says its own format)");
+  // A file or a device says its own format.
+  if (!o.raw.empty() && o.input != "-") throw UsageError("--raw", "only applies to standard input (--input -)");
+  if (o.speed_given && (o.input == "-" || o.input.empty()))
+    throw UsageError("--speed", "plays a file (--input FILE); standard input and a device come at their own pace");
+  // The console's beat lines go to standard output: a log there would be
+  // interleaved with them, and neither could be read.
+  if (!o.log.empty() && is_console_output(o.log))
+    throw UsageError("--log", "standard output has the console's beat lines: give the log a file of its own");
+}
+
 void run_live(const LiveOptions& o) {
+  check_live_usage(o);
   if (o.list_devices) {
     const auto devices = audio::list_input_devices();
     if (devices.empty()) std::cout << "no capture devices\n";
@@ -173,11 +199,11 @@ void register_live_command(CLI::App& app) {
                 "with --raw), or a file to play at --speed");
   c->add_option("--raw", o.raw, "Standard input is raw PCM: s16le or f32le (with --rate and --channels)")
       ->check(CLI::IsMember({"s16le", "f32le"}));
-  c->add_option("--rate", o.rate, "Sample rate of raw PCM [Hz]")->check(CLI::Range(8000, 192000));
-  c->add_option("--channels", o.channels, "Channels of raw PCM")->check(CLI::Range(1, 64));
-  c->add_option("--speed", o.speed, "Play a file at this many times real speed (0: as fast as possible)")
-      ->check(real_range(0.0, 1000.0))
-      ->capture_default_str();
+  c->add_option("--rate", o.rate, "Sample rate of raw PCM [Hz]")->transform(int_range(8000, 192000));
+  c->add_option("--channels", o.channels, "Channels of raw PCM")->transform(int_range(1, 64));
+  auto* speed = c->add_option("--speed", o.speed, "Play a file at this many times real speed (0: as fast as possible)")
+                    ->check(real_range(0.0, 1000.0))
+                    ->capture_default_str();
   c->add_option("--timeout", o.timeout_s, "End with an error when no audio arrives for this long [s]")
       ->check(real_range(0.1, 3600.0))
       ->capture_default_str();
@@ -185,11 +211,19 @@ void register_live_command(CLI::App& app) {
                 "txt, or json: one object a line, a beat is {\"beat\": s, \"bpm\": .., \"confidence\": ..}")
       ->check(CLI::IsMember({"txt", "json"}))
       ->capture_default_str();
-  c->add_flag("--dance", o.dance, "Dance: a move on a predicted beat, 4 beats long at the current tempo");
-  c->add_option("--backend", o.backend, "Robot backend for --dance (" + backend_names() + ")")->capture_default_str();
-  c->add_option("--poses", o.poses_file, "Pose file (default: the shipped 21 Baxter poses)");
-  c->add_flag("--precompute", o.precompute, "Learn the Q tables of every tempo band before dancing (else on demand)");
-  c->add_option("--log", o.log, "Session log (JSON Lines, written as it happens: beats, tempo, moves, rewards)");
+  auto* dance = c->add_flag("--dance", o.dance, "Dance: a move on a predicted beat, 4 beats long at the current tempo");
+  // The dance's options: without --dance nothing would use them.
+  c->add_option("--backend", o.backend, "Robot backend for --dance (" + backend_names() + ")")
+      ->check(backend_check())
+      ->capture_default_str()
+      ->needs(dance);
+  c->add_option("--poses", o.poses_file, "Pose file for --dance (default: the shipped 21 Baxter poses)")->needs(dance);
+  c->add_flag("--precompute", o.precompute,
+              "Learn the Q tables of every tempo band before dancing (else on demand; with --dance)")
+      ->needs(dance);
+  c->add_option("--log", o.log,
+                "Session log (JSON Lines, written as it happens: beats, tempo, moves, rewards); a file, not "
+                "standard output, which has the beat lines");
   c->add_flag("--list-devices", o.list_devices, "List the capture devices and exit");
   c->add_option("--method", o.method,
                 "Causal tracker: paper (the paper's Davies two-state model), or any other method for the learned one "
@@ -197,7 +231,10 @@ void register_live_command(CLI::App& app) {
                     std::string(beat::causal_is_learned(beat::default_method) ? "learned" : "paper"))
       ->check(CLI::IsMember(beat::method_names()))
       ->capture_default_str();
-  c->callback([] { run_live(o); });
+  c->callback([speed] {
+    o.speed_given = speed->count() > 0;
+    run_live(o);
+  });
 }
 
 }  // namespace robodance::cli

@@ -22,12 +22,13 @@ void register_pose_command(CLI::App& app) {
                                "distinct poses, no collisions at the poses or along the paths between them");
   p->add_option("FILE", file, "Pose file (name: 14 angles in radians a line)");
   add_robot_options(p, robot_opts);
-  p->add_option("--sheet", sheet, "Also draw every pose in a grid with its name to this PNG");
-  add_gl_option(p, gl);
+  auto* sheet_opt = p->add_option("--sheet", sheet, "Also draw every pose in a grid with its name to this PNG");
+  add_gl_option(p, gl)->needs(sheet_opt);
   p->callback([] {
+    // Before the URDF is loaded: the shipped poses are Baxter's.
+    if (file.empty() && !robot_opts.urdf.empty()) throw UsageError("--urdf", "a robot from a URDF needs a pose file");
     check_outputs({file, robot_opts.urdf}, {sheet});
     const robot::Model model = make_model(robot_opts);
-    if (file.empty() && !robot_opts.urdf.empty()) throw Error(robot_opts.urdf, "a robot from a URDF needs a pose file");
     const robot::PoseSet set = file.empty() ? robot::baxter_poses() : robot::load_poses(file, model);
     if (file.empty()) robot::validate_poses(set, model, "built-in poses");
     std::ostringstream out;

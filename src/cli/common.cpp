@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <cctype>
+#include <charconv>
 #include <cstdlib>
 #include <cmath>
 #include <filesystem>
@@ -50,6 +52,67 @@ CLI::Validator real_range(double lo, double hi, bool lo_open) {
         return "Value " + text + " not in range " + desc;
       },
       desc);
+}
+
+namespace {
+
+// An optional sign and decimal digits: "42", "-1", "+7"; not "1e3", "2.5",
+// "0x10" or " 3", which CLI11's own conversion would read or half-read.
+bool is_integer_text(const std::string& text) {
+  const std::size_t sign = !text.empty() && (text[0] == '-' || text[0] == '+');
+  return text.size() > sign &&
+         std::all_of(text.begin() + std::ptrdiff_t(sign), text.end(), [](unsigned char c) { return std::isdigit(c); });
+}
+
+// Where from_chars starts: it takes a '-' but not a '+'.
+const char* digits_start(const std::string& text) { return text.data() + (text[0] == '+'); }
+
+}  // namespace
+
+CLI::Validator int_range(long long lo, long long hi) {
+  const std::string range = "[" + std::to_string(lo) + " - " + std::to_string(hi) + "]";
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        if (!is_integer_text(text)) return "Value " + text + " is not an integer";
+        long long v = 0;
+        const auto r = std::from_chars(digits_start(text), text.data() + text.size(), v);
+        if (r.ec != std::errc() || v < lo || v > hi) return "Value " + text + " not in range " + range;
+        text = std::to_string(v);  // CLI11 converts with base 0: 010 would be 8
+        return {};
+      },
+      range);
+}
+
+CLI::Validator seed_range(std::uint64_t max) {
+  const std::string range = "[0 - " + std::to_string(max) + "]";
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        if (!is_integer_text(text)) return "Value " + text + " is not an integer";
+        std::uint64_t v = 0;
+        const auto r = text[0] == '-' ? std::from_chars_result{nullptr, std::errc::result_out_of_range}
+                                      : std::from_chars(digits_start(text), text.data() + text.size(), v);
+        if (r.ec != std::errc() || v > max) return "Value " + text + " not in range " + range;
+        text = std::to_string(v);
+        return {};
+      },
+      range);
+}
+
+std::string csv_field(const std::string& field) {
+  if (field.find_first_of(",\"\r\n") == std::string::npos) return field;
+  std::string quoted = "\"";
+  for (char c : field) {
+    if (c == '"') quoted += '"';
+    quoted += c;
+  }
+  return quoted + "\"";
+}
+
+bool has_extension(const std::string& path, std::string_view ext) {
+  if (path.size() < ext.size()) return false;
+  return std::equal(ext.begin(), ext.end(), path.end() - std::ptrdiff_t(ext.size()), [](char a, char b) {
+    return std::tolower(static_cast<unsigned char>(a)) == std::tolower(static_cast<unsigned char>(b));
+  });
 }
 
 void check_outputs(const std::vector<std::string>& inputs, const std::vector<std::string>& outputs) {

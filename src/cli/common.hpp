@@ -4,9 +4,13 @@
 #pragma once
 #include <CLI/CLI.hpp>
 
+#include <cstdint>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
+
+#include "robodance/error.hpp"
 
 namespace robodance::cli {
 
@@ -33,6 +37,30 @@ void emit(const std::string& path, const std::string& content);
 /// is false, and a NaN option would then be ignored or fail far from where
 /// it was given.
 CLI::Validator real_range(double lo, double hi, bool lo_open = false);
+
+/// An integer option's check, added with ->transform(): a whole number from
+/// lo to hi, rewritten in plain decimal. CLI::Range calls 1e3 "not in range"
+/// when the problem is that it is not an integer, and CLI11 reads 010 as
+/// octal 8; this says which, and 010 is ten.
+CLI::Validator int_range(long long lo, long long hi);
+
+/// A seed's check, added with ->transform(): a whole number from 0 to max.
+/// CLI11 wraps -1 to 2^64-1 in an unsigned option and lets 2^64 through.
+CLI::Validator seed_range(std::uint64_t max);
+
+/// Bad usage found by a subcommand's own checks (an option's value or a
+/// combination CLI11's checks cannot express, or known only once the work
+/// shows it): printed in one line like any error, with exit status 2.
+struct UsageError : Error {
+  using Error::Error;
+};
+
+/// A CSV field as RFC 4180 has it: quoted when it holds a comma, a double
+/// quote, CR or LF, with its quotes doubled; as it is otherwise.
+std::string csv_field(const std::string& field);
+
+/// Whether `path` ends in `ext` (".csv"), whatever the case: Q.CSV is CSV.
+bool has_extension(const std::string& path, std::string_view ext);
 
 /// Before any work starts: every output can be written there
 /// (util::check_writable) and none is an input or another output

@@ -19,6 +19,10 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("robodance ") + robodance::kVersion);
   app.require_subcommand(1);
   app.fallthrough(false);
+  // One line, as the command's own errors: CLI11 would add a second.
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return "robodance: " + std::string(e.what()) + " (see --help)\n";
+  });
   robodance::cli::register_beat_commands(app);
   robodance::cli::register_example_command(app);
   robodance::cli::register_pose_command(app);
@@ -33,6 +37,9 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   } catch (const robodance::cli::ExitStatus& e) {
     return e.status;
+  } catch (const robodance::cli::UsageError& e) {
+    robodance::cli::print_error(e.what());
+    return 2;
   } catch (const std::exception& e) {
     // Subcommand callbacks throw robodance::Error with a one-line message.
     robodance::cli::print_error(e.what());

@@ -2,9 +2,11 @@
 
 #include "video.hpp"
 
+#include <charconv>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string_view>
 #include <utility>
 
@@ -24,13 +26,31 @@
 namespace robodance::cli {
 namespace {
 
-[[maybe_unused]] std::pair<int, int> parse_size(const std::string& s) {
+// "WxH", all of it: sscanf's "%d%c%d" took 320x180junk and 320x180x2 for 320x180.
+std::optional<std::pair<int, int>> parse_size(const std::string& s) {
+  const std::size_t x = s.find_first_of("xX");
+  if (x == std::string::npos) return std::nullopt;
+  auto whole = [](std::string_view digits, int& v) {
+    const auto r = std::from_chars(digits.data(), digits.data() + digits.size(), v);
+    return !digits.empty() && digits[0] != '-' && r.ec == std::errc() && r.ptr == digits.data() + digits.size();
+  };
   int w = 0, h = 0;
-  char x = 0;
-  if (std::sscanf(s.c_str(), "%d%c%d", &w, &x, &h) != 3 || (x != 'x' && x != 'X') || w < 16 || h < 16 || w > 7680 ||
-      h > 4320 || w % 2 || h % 2)
-    throw Error("--size", "expected WxH with even sizes from 16x16 to 7680x4320, got '" + s + "'");
-  return {w, h};
+  const std::string_view text(s);
+  if (!whole(text.substr(0, x), w) || !whole(text.substr(x + 1), h)) return std::nullopt;
+  if (w < 16 || h < 16 || w > 7680 || h > 4320 || w % 2 || h % 2) return std::nullopt;
+  return std::pair(w, h);
+}
+
+constexpr const char* kSizeRule = "expected WxH with even sizes from 16x16 to 7680x4320";
+
+// --size is checked as it is parsed, not when the render starts (after the
+// learning and the dance).
+CLI::Validator size_check() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        return parse_size(s) ? std::string() : std::string(kSizeRule) + ", got '" + s + "'";
+      },
+      "WxH");
 }
 
 #ifndef ROBODANCE_HAVE_MUJOCO
@@ -45,7 +65,9 @@ constexpr double kEnvelopeHz = 50.0;
 
 void render_clip(robot::MujocoBackend& sim, dance::MotionClip clip, const std::string& music,
                  const std::string& music_title, const VideoOptions& o) {
-  const auto [w, h] = parse_size(o.size);
+  const auto size = parse_size(o.size);
+  if (!size) throw UsageError("--size", std::string(kSizeRule) + ", got '" + o.size + "'");
+  const auto [w, h] = *size;
   // ffmpeg opens the music itself, so standard input ("-") goes by its file's name.
   const std::string audio_path = music == "-" && !o.video.empty() ? stdin_file() : music;
   const std::string title =
@@ -69,7 +91,7 @@ void render_clip(robot::MujocoBackend& sim, dance::MotionClip clip, const std::s
   if (!o.poster.empty() && o.poster_s > end) {
     char msg[96];
     std::snprintf(msg, sizeof msg, "%.2f s is after the end of the dance (%.2f s)", o.poster_s, end);
-    throw Error("--poster-time", msg);
+    throw UsageError("--poster-time", msg);
   }
   if (!o.video.empty()) {
     Progress progress("rendering", 100);
@@ -86,17 +108,26 @@ void render_clip(robot::MujocoBackend& sim, dance::MotionClip clip, const std::s
 
 void add_video_options(CLI::App* cmd, VideoOptions& o) {
   cmd->add_option("--video", o.video, "Render the dance with its music to this MP4 (MuJoCo, offscreen)");
-  cmd->add_option("--poster", o.poster, "Render one frame of the dance to this PNG");
+  auto* poster = cmd->add_option("--poster", o.poster, "Render one frame of the dance to this PNG");
   cmd->add_option("--poster-time", o.poster_s, "Time of the poster frame [s] (default: the middle)")
-      ->check(real_range(0.0, 1e6));
-  cmd->add_option("--size", o.size, "Video size WxH")->capture_default_str();
+      ->check(real_range(0.0, 1e6))
+      ->needs(poster);
+  cmd->add_option("--size", o.size, "Video and poster size WxH (with --video or --poster)")
+      ->check(size_check())
+      ->capture_default_str();
   add_gl_option(cmd, o.gl);
 }
 
-void add_gl_option(CLI::App* cmd, std::string& gl) {
-  cmd->add_option("--gl", gl,
-                  "Headless OpenGL for the pictures: egl (a GPU if there is one), osmesa (software), or auto "
-                  "(MUJOCO_GL if set, else egl, then osmesa)")
+void check_video_usage(const CLI::App* cmd) {
+  if (cmd->get_option("--video")->count() > 0 || cmd->get_option("--poster")->count() > 0) return;
+  for (const char* name : {"--size", "--gl"})
+    if (cmd->get_option(name)->count() > 0) throw UsageError(name, "is for --video or --poster, and neither is given");
+}
+
+CLI::Option* add_gl_option(CLI::App* cmd, std::string& gl) {
+  return cmd->add_option("--gl", gl,
+                         "Headless OpenGL for the pictures: egl (a GPU if there is one), osmesa (software), or auto "
+                         "(MUJOCO_GL if set, else egl, then osmesa)")
       ->check(CLI::IsMember({"auto", "egl", "osmesa"}))
       ->capture_default_str();
 }
@@ -163,7 +194,7 @@ void register_render_command(CLI::App& app) {
   r->add_option("FILE", audio, "The music it was danced to (a session log without it: a silent video)");
   r->add_option("-o,--output", o.video, "MP4 to write")->required();
   r->add_option("--poster", o.poster, "Also render one frame to this PNG");
-  r->add_option("--size", o.size, "Video size WxH")->capture_default_str();
+  r->add_option("--size", o.size, "Video size WxH")->check(size_check())->capture_default_str();
   add_gl_option(r, o.gl);
   r->callback([] {
     check_outputs({json, audio}, {o.video, o.poster});

@@ -18,10 +18,15 @@ struct VideoOptions {
 };
 
 /// Adds --gl (which headless OpenGL renders: auto, egl, osmesa) to a subcommand.
-void add_gl_option(CLI::App* cmd, std::string& gl);
+CLI::Option* add_gl_option(CLI::App* cmd, std::string& gl);
 
-/// Adds --video, --poster, --size, --gl to a subcommand.
+/// Adds --video, --poster, --poster-time (which needs --poster), --size, --gl to a subcommand.
 void add_video_options(CLI::App* cmd, VideoOptions& o);
+
+/// In the callback of a command with add_video_options(): throws UsageError
+/// when --size or --gl is given with neither --video nor --poster (nothing
+/// is drawn; CLI11's needs() wants every option it names).
+void check_video_usage(const CLI::App* cmd);
 
 /// Throws when the video output is a pipe or a device (before any work).
 void check_video_outputs(const VideoOptions& o);

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -338,7 +339,7 @@ TEST_F(Cli, AnOutputThatIsAnInputIsRefusedAndTheInputKept) {
       " learn " + m + " --moves 30 -o " + m,
       " learn " + m + " --moves 30 -o " + q(d.file("a.json")) + " --csv " + q(d.file("a.json")),
       " dance " + m + " --q " + t + " -o " + t,
-      " dance " + m + " --q " + t + " -o " + q(d.file("d.json")) + " --save-q " + m,
+      " dance " + m + " --moves 30 -o " + q(d.file("d.json")) + " --save-q " + m,
       " example -o " + q(d.file("e.wav")) + " --beats " + q(d.file("e.wav")),
       " live --input " + m + " --speed 0 --log " + m,
   };
@@ -585,11 +586,13 @@ TEST_F(Cli, NoBeatsNoDance) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
+// A backend name is an option's value: bad usage (2), said before any work.
 TEST_F(Cli, UnknownBackendIsAClearError) {
   TempDir d;
   auto r = run_command(kCli + " learn " + q(wav_) + " --backend hoverboard -o " + q(d.file("q.json")));
-  EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.err.find("hoverboard"), std::string::npos) << r.err;
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--backend: unknown robot backend 'hoverboard'"), std::string::npos) << r.err;
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
 }
 
 #ifdef ROBODANCE_HAVE_MUJOCO
@@ -629,12 +632,13 @@ TEST_F(Cli, DanceVideoOnThePhysicsBackend) {
   EXPECT_TRUE(std::filesystem::exists(poster));
 }
 
-// A poster time after the dance would draw its last frame: an error instead.
+// A poster time after the dance would draw its last frame: an error instead,
+// of usage (the option's value), though known only once the dance is.
 TEST_F(Cli, APosterTimeAfterTheDanceIsAnError) {
   TempDir d;
   const auto r = run_command(kCli + " dance " + q(wav_) + " --moves 30 -o " + q(d.file("d.json")) + " --poster " +
                              q(d.file("p.png")) + " --poster-time 1000 --size 160x90");
-  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_NE(r.err.find("--poster-time: 1000.00 s is after the end of the dance"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(d.file("p.png")));
 }
@@ -806,6 +810,208 @@ TEST_F(Cli, LiveDanceWritesASessionLog) {
   for (std::string line; std::getline(lines, line);)
     if (nlohmann::json::parse(line).contains("move")) ++moves;
   EXPECT_GE(moves, 2) << slurp(log).substr(0, 2000);
+}
+
+}  // namespace
+
+namespace {
+
+// RFC 4180 records: fields split at commas outside quotes, "" inside quotes
+// a quote, a line break inside quotes part of the field.
+std::vector<std::vector<std::string>> parse_csv(const std::string& text) {
+  std::vector<std::vector<std::string>> rows(1, std::vector<std::string>(1));
+  bool quoted = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (quoted && c == '"' && i + 1 < text.size() && text[i + 1] == '"') {
+      rows.back().back() += '"';
+      ++i;
+    } else if (c == '"') {
+      quoted = !quoted;
+    } else if (!quoted && c == ',') {
+      rows.back().emplace_back();
+    } else if (!quoted && c == '\n') {
+      rows.emplace_back(1);
+    } else {
+      rows.back().back() += c;
+    }
+  }
+  if (rows.back() == std::vector<std::string>(1)) rows.pop_back();  // after the last line break
+  return rows;
+}
+
+// Bad usage: status 2 and one line, "robodance: " and the message naming
+// the option.
+void expect_usage_error(const std::string& args, const std::string& message) {
+  const auto r = run_command(kCli + args);
+  EXPECT_EQ(r.status, 2) << args << "\n" << r.err;
+  EXPECT_EQ(count_lines(r.err), 1) << args << "\n" << r.err;
+  EXPECT_EQ(r.err.rfind("robodance: ", 0), 0u) << args << "\n" << r.err;
+  EXPECT_NE(r.err.find(message), std::string::npos) << args << "\n" << r.err;
+}
+
+// A file name with a comma, a double quote or a line break is one quoted
+// field: every row has the header's 3 fields, and the name reads back whole.
+TEST_F(Cli, CsvQuotesFileNamesAsRfc4180) {
+  TempDir d;
+  const std::vector<std::string> names = {d.file("a,b.wav"), d.file("say \"hi\".wav"), d.file("two\nlines.wav"),
+                                          d.file("cr\r.wav")};
+  std::string args;
+  for (const std::string& n : names) {
+    std::filesystem::copy_file(wav_, n);
+    args.append(" ").append(q(n));
+  }
+  const auto r = run_command(kCli + " beats" + args + " --method paper --format csv");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("\"" + d.file("say \"\"hi\"\".wav") + "\",1,"), std::string::npos) << r.out;
+  const auto rows = parse_csv(r.out);
+  ASSERT_GT(rows.size(), 40u);
+  EXPECT_EQ(rows[0], (std::vector<std::string>{"file", "beat", "time_s"}));
+  std::map<std::string, int> per_file;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    ASSERT_EQ(rows[i].size(), 3u) << "row " << i << ": " << r.out.substr(0, 600);
+    ++per_file[rows[i][0]];
+  }
+  ASSERT_EQ(per_file.size(), names.size());
+  for (const std::string& n : names) EXPECT_EQ(per_file[n], per_file[names[0]]) << n;
+}
+
+// The program's own checks of option values and combinations exit 2, as
+// CLI11's do, in one line naming the option (not a config's field); a file
+// that cannot be read stays a failure (1).
+TEST_F(Cli, OptionValueErrorsAreUsageErrorsNamingTheOption) {
+  TempDir d;
+  const std::string table = d.file("q.json"), out = q(d.file("out.json"));
+  ASSERT_EQ(run_command(kCli + " learn " + q(wav_) + " --moves 30 -o " + q(table)).status, 0);
+  const std::string toy = std::string(ROBODANCE_SOURCE_DIR) + "/tests/fixtures/toy_robot/urdf/toy.urdf";
+  const std::string learn = " learn " + q(wav_) + " -o " + out, dance = " dance " + q(wav_) + " -o " + out;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {learn + " --explore-after -1", "robodance: --explore-after: Value -1 not in range [0 - 1000000]"},
+      {dance + " --q " + q(table) + " --poster " + q(d.file("p.png")) + " --size 10x10",
+       "robodance: --size: expected WxH with even sizes from 16x16 to 7680x4320, got '10x10'"},
+      {" live --input - --raw s16le", "robodance: --raw: needs --rate N and --channels N"},
+      {" live --input " + q(wav_) + " --raw s16le --rate 44100 --channels 1",
+       "robodance: --raw: only applies to standard input (--input -)"},
+      {" live --input " + q(wav_) + " --rate 44100", "robodance: --rate/--channels: only describe raw PCM"},
+      {learn + " --backend nope", "robodance: --backend: unknown robot backend 'nope' (this build has: kinematic"},
+      {learn + " --urdf " + q(toy), "robodance: --urdf: a robot from a URDF needs its dance poses: --poses FILE"},
+      {" poses --urdf " + q(toy), "robodance: --urdf: a robot from a URDF needs a pose file"},
+      {dance + " --play", "robodance: --play: needs"},
+  };
+  for (const auto& [args, message] : cases) expect_usage_error(args, message);
+  EXPECT_EQ(run_command(kCli + learn + " --explore-after -1").err.find("advanced_after"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(d.file("out.json")));
+  EXPECT_FALSE(std::filesystem::exists(d.file("p.png")));
+  // Files are not usage: an unreadable song is a failure.
+  const auto r = run_command(kCli + " learn " + q(d.file("missing.wav")) + " -o " + out);
+  EXPECT_EQ(r.status, 1) << r.err;
+}
+
+// Options that would be silently ignored, or half read, are refused before
+// any work, in one line.
+TEST_F(Cli, ConflictingOrMeaninglessOptionsAreRefused) {
+  TempDir d;
+  const std::string table = d.file("q.json"), out = q(d.file("out.json"));
+  ASSERT_EQ(run_command(kCli + " learn " + q(wav_) + " --moves 30 -o " + q(table)).status, 0);
+  const std::string dance = " dance " + q(wav_) + " -o " + out, danced = dance + " --q " + q(table);
+  const std::string live = " live --input " + q(wav_) + " --speed 0", poster = " --poster " + q(d.file("p.png"));
+  const std::string learn = " learn " + q(wav_) + " -o " + out;
+  // A given table is danced as it is: nothing learns it, nothing would save it.
+  for (const std::string& learning :
+       {" --save-q " + q(d.file("sq.json")), std::string(" --moves 10"), std::string(" --seed 3"),
+        std::string(" --alpha 0.5"), std::string(" --gamma 0.2"), std::string(" --explore-after 3"),
+        std::string(" --learn-on-robot")}) {
+    SCOPED_TRACE(learning);
+    const std::string option = learning.substr(1, learning.find(' ', 1) - 1);
+    const auto r = run_command(kCli + danced + learning);
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
+    EXPECT_TRUE(r.err.find("--q excludes " + option) != std::string::npos ||
+                r.err.find(option + " excludes --q") != std::string::npos)
+        << r.err;
+  }
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {danced + " --poster-time 3", "--poster-time requires --poster"},
+      {danced + " --size 320x180", "--size: is for --video or --poster, and neither is given"},
+      {danced + poster + " --size 320x180junk", "--size: expected WxH"},
+      {danced + poster + " --size 320x180x2", "--size: expected WxH"},
+      {danced + " --dance-seed 3 --policy greedy", "--dance-seed: seeds the varied policy"},
+      {danced + " --audio-device 1", "--audio-device requires --play"},
+      {dance + " --learn-on-robot", "--learn-on-robot: learns on a real robot: needs --backend ros"},
+      {learn + " --seed -1", "--seed: Value -1 not in range [0 - 18446744073709551615]"},
+      {learn + " --seed 18446744073709551616", "--seed: Value 18446744073709551616 not in range"},
+      {learn + " --urdf-base base", "--urdf-base requires --urdf"},
+      {" example -o " + q(d.file("e.wav")) + " --seed -1", "--seed: Value -1 not in range [0 - 4294967295]"},
+      {live + " --backend kinematic", "--backend requires --dance"},
+      {live + " --backend bogus", "--backend"},
+      {live + " --poses " + q(d.file("poses.txt")), "--poses requires --dance"},
+      {live + " --precompute", "--precompute requires --dance"},
+      {" live --input - --speed 0", "--speed: plays a file (--input FILE)"},
+      {" poses --gl egl", "--gl requires --sheet"},
+  };
+  for (const auto& [args, message] : cases) expect_usage_error(args, message);
+  for (const char* name : {"out.json", "sq.json", "p.png", "e.wav"})
+    EXPECT_FALSE(std::filesystem::exists(d.file(name))) << name;
+}
+
+// The help says ".json, or .csv": Q.CSV is CSV, as q.csv is, both ways.
+TEST_F(Cli, QTableFormatFollowsTheExtensionInAnyCase) {
+  TempDir d;
+  const std::string upper = d.file("Q.CSV"), saved = d.file("S.Csv");
+  auto r = run_command(kCli + " learn " + q(wav_) + " --moves 30 -o " + q(upper));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(slurp(upper).rfind("state,home,", 0), 0u) << slurp(upper).substr(0, 200);
+  EXPECT_EQ(count_lines(slurp(upper)), 22);  // header + 21 states
+  r = run_command(kCli + " dance " + q(wav_) + " --q " + q(upper) + " -o " + q(d.file("d.json")));
+  EXPECT_EQ(r.status, 0) << r.err;
+  r = run_command(kCli + " dance " + q(wav_) + " --moves 30 --save-q " + q(saved) + " -o " + q(d.file("d2.json")));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(slurp(saved).rfind("state,home,", 0), 0u) << slurp(saved).substr(0, 200);
+}
+
+// live prints its beats on standard output: a log there too would
+// interleave JSON lines with them. Refused by name (-, /dev/stdout) and as
+// the very file standard output is; /dev/null under its own name is fine.
+TEST_F(Cli, LiveRefusesALogOnStandardOutput) {
+  TempDir d;
+  const std::string live = " live --input " + q(wav_) + " --speed 0 --method paper";
+  for (const char* log : {"-", "/dev/stdout"}) {
+    const auto r = run_command(kCli + live + " --log " + log);
+    EXPECT_EQ(r.status, 2) << log << "\n" << r.err;
+    EXPECT_EQ(r.err,
+              "robodance: --log: standard output has the console's beat lines: give the log a file of its own\n");
+    EXPECT_TRUE(r.out.empty()) << r.out.substr(0, 300);
+  }
+  const std::string file = d.file("out.txt");
+  auto r = run_command("(" + kCli + live + " --log " + q(file) + " > " + q(file) + ")");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("--log: standard output has the console's beat lines"), std::string::npos) << r.err;
+  EXPECT_TRUE(slurp(file).empty());
+  r = run_command(kCli + live + " --log /dev/null");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_GT(count_lines(r.out), 5);
+}
+
+// An integer option given 1e3 or 2.5 is told it is not an integer (not
+// "not in range", which 1e3 is); a leading zero is decimal, not octal.
+TEST_F(Cli, IntegerOptionsThatAreNotIntegersSaySo) {
+  TempDir d;
+  const std::string learn = " learn " + q(wav_) + " -o " + q(d.file("q.json"));
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {learn + " --moves 1e3", "--moves: Value 1e3 is not an integer"},
+      {learn + " --moves 2.5", "--moves: Value 2.5 is not an integer"},
+      {learn + " --moves 0x10", "--moves: Value 0x10 is not an integer"},
+      {learn + " --explore-after 5e2", "--explore-after: Value 5e2 is not an integer"},
+      {learn + " --seed 1e3", "--seed: Value 1e3 is not an integer"},
+      {" beats " + q(wav_) + " --jobs 1.5", "--jobs: Value 1.5 is not an integer"},
+      {" live --input - --raw s16le --rate 44.1e3 --channels 1", "--rate: Value 44.1e3 is not an integer"},
+      {learn + " --moves 0", "--moves: Value 0 not in range [1 - 1000000]"},
+  };
+  for (const auto& [args, message] : cases) expect_usage_error(args, message);
+  EXPECT_FALSE(std::filesystem::exists(d.file("q.json")));
+  const auto r = run_command(kCli + learn + " --moves 010");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("learned 10 moves", 0), 0u) << r.out;
 }
 
 }  // namespace

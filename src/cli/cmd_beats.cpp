@@ -74,6 +74,10 @@ nlohmann::json to_json(const std::string& file, const beat::Beats& b, const beat
   return j;
 }
 
+// A tempo to print: the paper's tracker on a clip shorter than its first
+// analysis has onsets (not silent) but no beat, and a bpm of 0.
+bool has_tempo(const beat::Beats& b) { return !b.silent && b.bpm > 0.0; }
+
 // Two names of one pipe ("-" and /dev/stdin, a FIFO given twice) would each
 // get a part of what comes through it.
 void check_pipes_read_once(const std::vector<std::string>& files) {
@@ -111,9 +115,15 @@ std::vector<std::optional<beat::Beats>> analyse_all(const BeatOptions& o, int& f
       int(o.files.size()), o.jobs, [&](int i) { results[i] = beat::analyse_file(o.files[i], cfg); },
       o.files.size() > 1 ? &progress : nullptr, &o.files);
   within.finish();
-  for (std::size_t i = 0; i < results.size(); ++i)
-    if (results[i] && results[i]->silent)
-      std::cerr << "robodance: " << audio::input_name(o.files[i]) << ": silence or a steady sound (no onsets to follow): no beats\n";
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    if (!results[i]) continue;
+    const std::string name = audio::input_name(o.files[i]);
+    if (results[i]->silent)
+      std::cerr << "robodance: " << name << ": silence or a steady sound (no onsets to follow): no beats\n";
+    else if (!has_tempo(*results[i]))
+      std::cerr << "robodance: " << name << ": no beat found in its " << util::fixed(results[i]->duration_s, 1)
+                << " s (too short to follow a beat?)\n";
+  }
   return results;
 }
 
@@ -153,7 +163,7 @@ void run_tempo(const BeatOptions& o) {
   std::ostringstream out;
   for (std::size_t i = 0; i < results.size(); ++i) {
     if (!results[i]) continue;
-    const std::string bpm = results[i]->silent ? std::string("nan") : util::fixed(results[i]->bpm, 1);
+    const std::string bpm = has_tempo(*results[i]) ? util::fixed(results[i]->bpm, 1) : std::string("nan");
     out << (o.files.size() > 1 ? o.files[i] + "\t" : "") << bpm << "\n";
   }
   emit(o.output, out.str());

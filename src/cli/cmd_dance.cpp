@@ -16,6 +16,7 @@
 #include "robodance/dance/export.hpp"
 #include "robodance/dance/plot.hpp"
 #include "robodance/error.hpp"
+#include "robodance/util/warning.hpp"
 #include "robodance/util/atomic_file.hpp"
 #include "robodance/learn/qlearning.hpp"
 #include "robodance/learn/qtable.hpp"
@@ -302,6 +303,11 @@ void run_dance(const DanceOptions& o) {
   }
   dance::ChoreographyConfig cfg;
   cfg.policy = dance::parse_policy(o.policy);
+  // The varied dance keeps to the moves learning saw earn +2; a CSV holds
+  // only the values, where a move never tried still has the first +10.
+  if (cfg.policy == dance::Policy::varied && !o.q_file.empty() && !table.has_observations())
+    util::warn(o.q_file + ": no visit counts (a CSV table): the varied dance draws among the highest values, "
+                          "moves never tried among them; the JSON table keeps what learning saw");
   cfg.seed = o.seed;
   cfg.move_margin_s = move_margin_s(*backend);
   const bool rendering = !o.video.video.empty() || !o.video.poster.empty();

@@ -103,6 +103,40 @@ TEST_F(Cli, TempoPrintsOneNumber) {
   EXPECT_EQ(count_lines(r.out), 1);
 }
 
+// A clip shorter than the paper's first analysis has onsets but no beat:
+// nan and a warning, as for silence, not a tempo of 0.0.
+TEST_F(Cli, AClipTooShortForABeatHasNoTempo) {
+  const std::string clip = dir_->file("clip.wav");
+  const std::vector<float> head(track_->samples.begin(), track_->samples.begin() + track_->sample_rate / 10);
+  robodance::audio::write_wav(clip, head, track_->sample_rate, 1);
+  for (const std::string method : {"paper", "multifeature"}) {
+    auto r = run_command(kCli + " tempo " + q(clip) + " --method " + method);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(r.out, "nan\n") << method;
+    EXPECT_EQ(count_lines(r.err), 1) << method << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("robodance: " + clip + ": ", 0), 0u) << r.err;
+  }
+}
+
+// A CSV table has no visit counts, so the varied dance cannot keep to the
+// moves learning saw earn +2: said, and not said for the JSON table.
+TEST_F(Cli, AVariedDanceFromACsvTableSaysItHasNoVisitCounts) {
+  const std::string json = dir_->file("v.json"), csv = dir_->file("v.csv");
+  auto l = run_command(kCli + " learn " + q(wav_) + " --moves 100 -o " + q(json) + " --csv " + q(csv));
+  ASSERT_EQ(l.status, 0) << l.err;
+  auto from_json = run_command(kCli + " dance " + q(wav_) + " --q " + q(json) + " -o " + q(dir_->file("dj.json")));
+  ASSERT_EQ(from_json.status, 0) << from_json.err;
+  EXPECT_EQ(from_json.err.find("no visit counts"), std::string::npos) << from_json.err;
+  auto from_csv = run_command(kCli + " dance " + q(wav_) + " --q " + q(csv) + " -o " + q(dir_->file("dc.json")));
+  ASSERT_EQ(from_csv.status, 0) << from_csv.err;
+  EXPECT_NE(from_csv.err.find("robodance: " + csv + ": no visit counts (a CSV table)"), std::string::npos)
+      << from_csv.err;
+  auto greedy = run_command(kCli + " dance " + q(wav_) + " --q " + q(csv) + " --policy greedy -o " +
+                            q(dir_->file("dg.json")));
+  ASSERT_EQ(greedy.status, 0) << greedy.err;
+  EXPECT_EQ(greedy.err.find("no visit counts"), std::string::npos) << "the greedy dance needs only the values";
+}
+
 TEST_F(Cli, JsonHasBpmBeatsTempoCurveAndMeter) {
   auto r = run_command(kCli + " beats " + q(wav_) + " --format json");
   ASSERT_EQ(r.status, 0) << r.err;

@@ -84,22 +84,6 @@ robot::PoseSet poses_for(const robot::Model& model, const std::string& poses_fil
   return load_dance_poses(poses_file, model);
 }
 
-// A Q table by its name's extension, whatever its case (the help says
-// ".json, or .csv"; learn::save_qtable's own test takes Q.CSV for JSON).
-void save_table(const learn::QTable& table, const std::string& path) {
-  if (has_extension(path, ".csv"))
-    learn::save_csv(table, path);
-  else
-    learn::save_json(table, path);
-}
-
-learn::QTable load_table(const std::string& path, const robot::PoseSet& poses) {
-  if (!has_extension(path, ".csv")) return learn::load_qtable(path, poses);
-  learn::QTable t = learn::load_csv(path);
-  t.check_matches(poses, path);
-  return t;
-}
-
 learn::LearningResult run_learning(robot::Backend& backend, const robot::PoseSet& poses, const Track& track,
                                    const learn::QLearningConfig& cfg) {
   if (backend.real_time()) {
@@ -183,7 +167,7 @@ void run_learn(const LearnOptions& o) {
   const robot::PoseSet poses = poses_for(backend->model(), o.poses_file);
   const Track track = beats_of(o.file, o.method);
   const learn::LearningResult r = run_learning(*backend, poses, track, o.q);
-  save_table(r.table, o.out);
+  learn::save_qtable(r.table, o.out);
   if (!o.csv.empty()) learn::save_csv(r.table, o.csv);
   if (!o.curve_png.empty())
     dance::plot_learning_curve(o.curve_png, r.rewards, o.q.curve_window,
@@ -291,15 +275,15 @@ void run_dance(const DanceOptions& o) {
       // Most of an hour of the robot's time is not thrown away: the table so
       // far is kept, and the dance is not started.
       const std::string kept = !o.save_q.empty() ? o.save_q : learned_table_path(o.out);
-      save_table(table, kept);
+      learn::save_qtable(table, kept);
       std::fprintf(stderr, "robodance: learning interrupted (Ctrl-C) after %zu of %d moves: %s holds the table "
                            "learned so far (dance with --q %s); no dance\n",
                    r.rewards.size(), o.q.moves, kept.c_str(), kept.c_str());
       throw ExitStatus{kInterruptedStatus};
     }
-    if (!o.save_q.empty()) save_table(table, o.save_q);
+    if (!o.save_q.empty()) learn::save_qtable(table, o.save_q);
   } else {
-    table = load_table(o.q_file, poses);
+    table = learn::load_qtable(o.q_file, poses);
   }
   dance::ChoreographyConfig cfg;
   cfg.policy = dance::parse_policy(o.policy);

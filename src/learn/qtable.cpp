@@ -1,6 +1,7 @@
 #include "robodance/learn/qtable.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -334,8 +335,12 @@ QTable parse_csv(const std::string& text, const std::string& path) {
 }
 
 namespace {
+// Whatever the case: Q.CSV, from a system that names files so, is CSV.
 bool is_csv(const std::string& path) {
-  return path.size() >= 4 && path.compare(path.size() - 4, 4, ".csv") == 0;
+  if (path.size() < 4) return false;
+  std::string ext = path.substr(path.size() - 4);
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".csv";
 }
 }  // namespace
 

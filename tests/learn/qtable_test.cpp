@@ -104,6 +104,12 @@ TEST(QTable, CsvRoundTripsExactlyWithAHeaderOfPoseNames) {
   EXPECT_EQ(header, "state,home,wave,open,reach");
   const QTable u = load_qtable(dir.file("q.csv"), test::small_poses());
   EXPECT_EQ(u.values(), t.values());
+  // By its extension in any case: Q.CSV is CSV too.
+  save_qtable(t, dir.file("Q.CSV"));
+  std::ifstream upper(dir.file("Q.CSV"));
+  std::getline(upper, header);
+  EXPECT_EQ(header, "state,home,wave,open,reach");
+  EXPECT_EQ(load_qtable(dir.file("Q.CSV"), test::small_poses()).values(), t.values());
 }
 
 TEST(QTable, RefusesATableMadeForAnotherPoseSet) {

@@ -20,7 +20,6 @@
 #include "av_decoder.hpp"
 #include "mpeg_frames.hpp"
 #include "mpeg_view.hpp"
-#include "mpeg_check.hpp"
 #include "pipe_head.hpp"
 #include "quiet_stderr.hpp"
 #include "riff_check.hpp"
@@ -190,11 +189,10 @@ constexpr long long kStreamPlaceholderBytes = 0x7FFF0000LL;
 // patchwork are not the song's either.
 constexpr double kMaxMissingFraction = 0.5;
 
-// Holes in an MP3 (stretches with no frame header) past which the damage is
-// throughout, and the file a patchwork of scraps: more than this many, and
-// more than this many a second of the song.
-constexpr double kMaxHolesAnyway = 8;
-constexpr double kMaxHolesPerSecond = 0.5;
+// Views of an MP3's runs opened in all (mpeg_view.hpp): one a run, and one
+// more for each frame damaged inside a run that the view stops at, up to
+// this many of those.
+constexpr int kMaxExtraViews = 64;
 
 // Samples in an MPEG-1 Layer III frame, the most one damaged frame spoils.
 constexpr std::size_t kMpegFrameFrames = 1152;
@@ -219,7 +217,7 @@ struct Decoder::Impl {
   SNDFILE* file = nullptr;
   bool mpeg = false;
   bool regular = false;          // a regular file: it can be reopened and its size is known
-  bool exact_length = false;     // info.frames is the file's length, not a guess (mpeg_check.hpp)
+  bool exact_length = false;     // info.frames is the file's length, not a guess (mpeg_frames.hpp)
   bool length_unknown = false;   // info.frames is 0 for "not known"
   int mpg123_said = -1;          // memfd that catches libmpg123's stderr while it decodes
   std::int64_t position = 0;     // frames handed out: decoded plus silence for what was skipped
@@ -235,6 +233,7 @@ struct Decoder::Impl {
   // put at its place in the song, the frames the damage took as silence.
   std::optional<detail::MpegMap> map;
   bool map_tried = false;
+  bool reading_runs = false;   // the file's handle is closed: the runs are read through views
   std::unique_ptr<detail::MpegView> view;
   std::int64_t cursor = 0;     // the next frame of the song (the map's count) to decode
   std::int64_t view_left = 0;  // samples the open view still owes
@@ -409,7 +408,7 @@ struct Decoder::Impl {
         position += std::int64_t(n);
         return n;
       }
-      if (map_tried && map && !file) {
+      if (reading_runs) {
         if (const std::size_t n = read_runs(out, frames); n > 0 || ended) return n;
         continue;
       }
@@ -463,11 +462,6 @@ struct Decoder::Impl {
       map_tried = true;
       if (regular) map = look_at_regular_file(source, detail::mpeg_map).value_or(std::nullopt);
       if (map && (map->runs.size() < 2 || map->sample_rate != info.sample_rate)) map.reset();
-      const int holes = map ? int(map->runs.size()) - 1 : 0;
-      const double length_s = double(info.frames) / info.sample_rate;
-      if (holes > std::max(kMaxHolesAnyway, kMaxHolesPerSecond * length_s))
-        fail("damaged throughout: " + std::to_string(holes) + " stretches of unreadable data in " +
-             seconds(info.frames, info.sample_rate) + " s; too little is left to analyse");
     }
     return map.has_value();
   }
@@ -477,21 +471,25 @@ struct Decoder::Impl {
     return std::max<std::int64_t>(frame * map->samples_per_frame - map->start_trim, 0);
   }
 
-  // The end (in samples) of the run holding `at`, when a hole follows it.
+  // The end (in samples) of the run holding `at`, or ending there, when a
+  // hole follows it.
   std::optional<std::int64_t> end_of_run_at(std::int64_t at) {
     if (!use_map()) return std::nullopt;
     for (std::size_t k = 0; k + 1 < map->runs.size(); ++k) {
       const std::int64_t end = sample_of(map->runs[k].first_frame + map->runs[k].frames);
-      if (end > at) return end;
+      if (end >= at) return end;
     }
     return std::nullopt;
   }
 
   // From here on the runs are read each on its own, from the first frame
-  // boundary at or after what has been handed out.
+  // boundary at or after what has been handed out. `position` is on the
+  // map's timeline here: every read that reaches a run's end is cut there
+  // (read), so libmpg123 has not yet gone on past a hole.
   void leave_file_for_runs() {
     sf_close(file);
     file = nullptr;
+    reading_runs = true;
     const std::int64_t spf = map->samples_per_frame;
     cursor = (position + map->start_trim + spf - 1) / spf;
   }
@@ -524,8 +522,7 @@ struct Decoder::Impl {
     }
     const auto run = std::find_if(map->runs.begin(), map->runs.end(),
                                   [&](const detail::MpegRun& r) { return r.first_frame + r.frames > cursor; });
-    // Each run may need a view and a second after damage inside it.
-    const int max_views = kMaxResyncs + 2 * int(map->runs.size());
+    const int max_views = int(map->runs.size()) + kMaxExtraViews;
     if (run == map->runs.end() || views >= max_views || (exact_length && sample_of(cursor) >= info.frames)) {
       finish();
       return 0;
@@ -543,8 +540,10 @@ struct Decoder::Impl {
       note_damage();
       return 0;
     }
-    // libmpg123 trims its decoder's delay from the view's start: the view's
-    // first sample is that much after the run's.
+    // libmpg123 trims its decoder's delay (529 samples: the view's Info frame
+    // counts the frames) from the view's start, so the view's first sample
+    // is that much after the run's; read from the view's length rather than
+    // assumed.
     const std::int64_t lead = std::clamp<std::int64_t>(owed - vi.frames, 0, map->samples_per_frame);
     view_left = std::min<std::int64_t>(vi.frames, owed - lead);
     if (exact_length) view_left = std::min(view_left, info.frames - (start + lead));

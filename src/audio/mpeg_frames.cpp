@@ -1,7 +1,6 @@
 #include "mpeg_frames.hpp"
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <span>
@@ -141,13 +140,12 @@ bool frames_start_at(Bytes& bytes, std::uint64_t offset, const Header& stream) {
 struct InfoTag {
   std::optional<std::int64_t> frames;  // of audio, the tag's own frame not counted
   std::optional<std::uint64_t> bytes;  // of the file from the tag's frame on
-  std::optional<std::int64_t> encoder_delay;
+  std::int64_t lame_delay = 0;         // the encoder's delay from a LAME extension
 };
 
-// A Xing/Info frame's frame count and a LAME tag's encoder delay (LAME, and
-// FFmpeg's "Lavc", write one after the Xing fields).
+// A Xing/Info frame's counts and the LAME extension's encoder delay (LAME,
+// and FFmpeg's "Lavc", write one after the Xing fields).
 std::optional<InfoTag> info_tag(Bytes& bytes, std::uint64_t offset, const Header& h) {
-  if (h.layer != 3) return std::nullopt;
   const std::size_t x = xing_offset(h);
   const std::uint8_t* f = bytes.at(offset, std::size_t(h.bytes));
   if (!f || std::size_t(h.bytes) < x + 8) return std::nullopt;
@@ -164,31 +162,60 @@ std::optional<InfoTag> info_tag(Bytes& bytes, std::uint64_t offset, const Header
     at += 4;
   }
   at += (flags & 4 ? 100 : 0) + (flags & 8 ? 4 : 0);
-  // the LAME tag: a 9-byte encoder name, then 12 bytes, then delay and padding in 12 bits each
-  if (at + 24 <= std::size_t(h.bytes) && std::isalpha(f[at]))
-    tag.encoder_delay = std::int64_t(f[at + 21]) << 4 | std::int64_t(f[at + 22] >> 4);
+  // as libmpg123 reads it: an extension whose first byte is not 0; a 9-byte
+  // encoder name, 12 bytes, then the delay and the padding in 12 bits each
+  if (at + 24 <= std::size_t(h.bytes) && f[at] != 0)
+    tag.lame_delay = std::int64_t(f[at + 21]) << 4 | std::int64_t(f[at + 22] >> 4);
   return tag;
 }
 
+// The first frame header after the ID3v2 tags, where libmpg123 looks for a
+// length tag; nullopt when none is near the start.
+std::optional<std::uint64_t> first_header(Bytes& bytes) {
+  const std::uint64_t start = after_id3v2(bytes);
+  for (std::uint64_t o = start; o < start + kSyncSearchBytes && o < bytes.size(); ++o)
+    if (bytes.header(o)) return o;
+  return std::nullopt;
+}
+
 }  // namespace
+
+bool mpeg_length_is_exact(const ReadAt& read_at, std::uint64_t file_size) {
+  Bytes bytes(read_at, file_size);
+  const auto o = first_header(bytes);
+  if (!o) return false;
+  const Header h = *bytes.header(*o);
+  if (const auto tag = info_tag(bytes, *o, h)) return tag->frames.has_value();
+  const std::uint8_t* vbri = bytes.at(*o + 4 + 32, 4);  // Fraunhofer's tag, after 32 bytes whatever the stream
+  return vbri && std::memcmp(vbri, "VBRI", 4) == 0;
+}
 
 std::optional<MpegMap> mpeg_map(const ReadAt& read_at, std::uint64_t file_size) {
   Bytes bytes(read_at, file_size);
   std::uint64_t o = after_id3v2(bytes);
   const std::uint64_t search_end = o + kSyncSearchBytes;
   std::optional<Header> first;
-  for (; o < search_end && o < file_size; ++o)
-    if ((first = bytes.header(o)) && frames_start_at(bytes, o, *first)) break;
+  std::optional<InfoTag> tag;
+  // The first frame: whole frames after it, or a length tag (damage right
+  // after the tag still leaves the tag's word on the timeline).
+  for (; o < search_end && o < file_size; ++o) {
+    if (!(first = bytes.header(o))) continue;
+    if ((tag = info_tag(bytes, o, *first)) || frames_start_at(bytes, o, *first)) break;
+  }
   if (!first || o >= search_end || o >= file_size) return std::nullopt;
+  // Layer III alone: libmpg123 reads a length tag (which the views need,
+  // info_frame) only there. Layers I and II keep the decoder's old resync.
+  if (first->layer != 3) return std::nullopt;
 
   MpegMap map;
   map.samples_per_frame = first->samples;
   map.sample_rate = first->rate;
   std::memcpy(map.header.data(), bytes.at(o, 4), 4);
   const std::uint64_t tag_at = o;
-  const auto tag = info_tag(bytes, o, *first);
   if (tag) {
-    if (tag->encoder_delay) map.start_trim = *tag->encoder_delay + kDecoderDelay;
+    // libmpg123's gapless trim: its decoder's delay whenever the tag counts
+    // the frames, and the encoder's from a LAME extension.
+    if (tag->frames) map.start_trim = kDecoderDelay + tag->lame_delay;
     o += std::uint64_t(first->bytes);  // a tag, not audio
   }
 
@@ -228,10 +255,14 @@ std::optional<MpegMap> mpeg_map(const ReadAt& read_at, std::uint64_t file_size) 
   double estimated = 0;
   for (std::size_t k = 0; k < hole_bytes.size(); ++k) estimated += missing[k] = double(hole_bytes[k]) / mean_frame_bytes;
   if (tag && tag->frames && estimated > 0) {
-    const double counted = double(std::max<std::int64_t>(*tag->frames - good_frames, 0));
+    const double counted = double(*tag->frames - good_frames);
     const bool whole = tag->bytes && std::int64_t(*tag->bytes) - std::int64_t(map.runs.back().end - tag_at) <
                                          std::int64_t(mean_frame_bytes);
-    if (counted < estimated || whole)
+    // The tag's word where the bytes bear it out: a tag that was itself
+    // damaged (or is simply wrong) can count many more frames, or fewer
+    // than were found.
+    const bool plausible = counted >= estimated / 2 - 2 && counted <= estimated * 2 + 2;
+    if (plausible && (counted < estimated || whole))
       for (double& m : missing) m *= counted / estimated;
   }
   // A hole holds no more frames than its bytes could: a tag's count is the

@@ -25,18 +25,28 @@ struct MpegMap {
   std::vector<MpegRun> runs;        ///< in file order; more than one when damage parts them
   int samples_per_frame = 0;        ///< 1152, or 576 (MPEG-2 Layer III), or 384 (Layer I)
   int sample_rate = 0;
-  /// What libmpg123 trims from the start of the file: the encoder's delay
-  /// from a LAME tag, plus its decoder's own 529 samples; 0 without one.
+  /// What libmpg123 trims from the start of the file (gapless decoding):
+  /// its decoder's 529 samples when a Xing/Info tag counts the frames, and
+  /// the encoder's delay when a LAME extension follows; 0 without a count.
   std::int64_t start_trim = 0;
-  std::array<std::uint8_t, 4> header{};  ///< the first audio frame's, for info_frame()
+  std::array<std::uint8_t, 4> header{};  ///< the first frame's (the tag's, when there is one), for info_frame()
 };
 
-/// The frames of an MPEG audio file of `file_size` bytes (after its ID3v2
-/// tags, its Xing/Info frame left out). A stretch with no frame header is
-/// damage when whole frames of the same stream follow it (three headers in
-/// a row); how many frames it took comes from the Xing/Info frame count when
-/// there is one, else from its size in bytes. nullopt when the file is not
-/// one this can follow (no header, free-format bit rate).
+/// True when the first MPEG audio frame of the file (after any ID3v2 tags)
+/// holds a Xing/Info tag with a frame count, or a VBRI tag: libmpg123 then
+/// takes the length from it. Without one it divides the file's size by the
+/// first frame's bit rate, which for a variable bit rate is off by a factor
+/// of two or more either way; only an exact length tells a damaged or cut
+/// MP3 from one that is simply that short.
+bool mpeg_length_is_exact(const ReadAt& read_at, std::uint64_t file_size);
+
+/// The frames of an MPEG-1/2/2.5 Layer III file of `file_size` bytes (after
+/// its ID3v2 tags, its Xing/Info frame left out). A stretch with no frame
+/// header is damage when whole frames of the same stream follow it (three
+/// headers in a row); how many frames it took comes from its size over the
+/// mean frame's, or from the Xing/Info frame count where the bytes bear that
+/// out. nullopt when the file is not one this can follow (no header, free
+/// format, Layer I or II).
 std::optional<MpegMap> mpeg_map(const ReadAt& read_at, std::uint64_t file_size);
 
 /// The length in bytes of the frame whose 4-byte header this is; 0 when it

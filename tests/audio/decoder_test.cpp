@@ -502,20 +502,20 @@ TEST(DecoderDamage, ACorruptMp3IsReadPastTheDamageWithOneWarningAndNoLibraryChat
   }
 }
 
-// Damage throughout (100 bytes zeroed in every 500 past the tag, a hole at
+// Damage throughout (300 bytes zeroed in every 500 past the tag, a hole at
 // nearly every frame): what decodes is a patchwork of scraps, refused rather
 // than analysed.
 TEST(DecoderDamage, AnMp3DamagedThroughoutIsRefused) {
   if (!can_write_mp3()) GTEST_SKIP() << "this libsndfile cannot write MP3";
   TempDir dir;
   std::string bad = mp3_bytes(dir);
-  for (std::size_t k = 1024; k + 100 < bad.size(); k += 500) bad.replace(k, 100, std::string(100, '\0'));
+  for (std::size_t k = 1024; k + 300 < bad.size(); k += 500) bad.replace(k, 300, std::string(300, '\0'));
   const std::string path = dir.file("ruined.mp3");
   test::write_bytes(path, bad);
   const Watched w = read_watched(path);
-  EXPECT_EQ(w.error.rfind(path + ": damaged throughout: ", 0), 0u) << w.error;
-  EXPECT_NE(w.error.find(" stretches of unreadable data in 3.0 s; too little is left to analyse"), std::string::npos)
-      << w.error;
+  EXPECT_EQ(w.error.rfind(path + ": damaged: ", 0), 0u) << w.error;
+  EXPECT_NE(w.error.find(" s of the 3.0 s of audio the header promises cannot be decoded; too little is left to analyse"),
+            std::string::npos) << w.error;
   EXPECT_EQ(w.stderr_text, "");
 }
 

@@ -11,6 +11,8 @@
 
 #include "audio/sndfile_fixture.hpp"
 #include "mpeg_frames.hpp"
+#include "robodance/audio/decoder.hpp"
+#include "robodance/audio/synth.hpp"
 #include "robodance/util/warning.hpp"
 #include "support/test_support.hpp"
 
@@ -37,11 +39,11 @@ std::vector<float> clicks() {
 }
 
 // The onset near each click time, in samples; -1 where none is.
-std::vector<long> onsets(const std::vector<float>& x) {
+std::vector<long> onsets(const std::vector<float>& x, int rate = kRate) {
   std::vector<long> out;
   for (double t = 0.25; t < kSeconds; t += kClickEvery) {
     long found = -1;
-    const long from = std::max(0L, long((t - 0.2) * kRate)), to = std::min(long(x.size()), long((t + 0.2) * kRate));
+    const long from = std::max(0L, long((t - 0.2) * rate)), to = std::min(long(x.size()), long((t + 0.2) * rate));
     for (long i = from; i < to; ++i)
       if (std::abs(x[std::size_t(i)]) > 0.16f) {
         found = i;
@@ -89,10 +91,14 @@ struct Decoded {
   std::vector<std::string> warnings;
 };
 
-Decoded decode_watched(const std::string& path) {
+// Read `block` frames at a time: a frame's worth puts a read's end on every
+// frame boundary, where a run may end.
+Decoded decode_watched(const std::string& path, std::size_t block = 4096) {
   Decoded d;
   const auto previous = util::set_warning_sink([&](std::string_view m) { d.warnings.emplace_back(m); });
-  d.samples = test::decode_all(path);
+  Decoder dec(path);
+  std::vector<float> got;
+  while (dec.read(got, block) > 0) d.samples.insert(d.samples.end(), got.begin(), got.end());
   util::set_warning_sink(previous);
   return d;
 }
@@ -213,6 +219,190 @@ TEST_P(MpegDamage, ACutMp3IsOneRun) {
 INSTANTIATE_TEST_SUITE_P(Bitrates, MpegDamage,
                          ::testing::Values(SF_BITRATE_MODE_CONSTANT, SF_BITRATE_MODE_VARIABLE),
                          [](const auto& p) { return p.param == SF_BITRATE_MODE_CONSTANT ? "cbr" : "vbr"; });
+
+// MP3s as other encoders and settings make them (ffmpeg's LAME): a file
+// without a Xing tag, MPEG-2.5 at 8 kHz, tags damaged or wrong, damage right
+// after the tag, a hole that starts where a read of the decoder ends.
+struct Encoded {
+  std::string clean_path, bytes;
+  int rate = kRate;
+};
+
+Encoded encode(const TempDir& dir, const std::string& name, const std::string& options, int rate = kRate) {
+  const std::string wav = dir.file(name + ".wav"), mp3 = dir.file(name + ".mp3");
+  test::sf_write_file(wav, clicks(), kRate, 1, SF_FORMAT_WAV | SF_FORMAT_PCM_16);
+  const std::string said = test::ffmpeg_convert(wav, options, mp3);
+  if (!said.empty()) throw std::runtime_error(said);
+  return {mp3, test::read_bytes(mp3), rate};
+}
+
+// The byte offset of audio frame k (0: the first after any tag frame).
+std::size_t frame_at(const std::string& bytes, std::int64_t k) {
+  const auto map = map_of(bytes);
+  if (!map) throw std::runtime_error("no map");
+  std::size_t o = std::size_t(map->runs.front().begin);
+  for (; k > 0; --k) o += std::size_t(detail::mpeg_frame_bytes(reinterpret_cast<const std::uint8_t*>(bytes.data() + o)));
+  return o;
+}
+
+std::size_t info_at(const std::string& bytes) {
+  std::size_t at = bytes.find("Info");
+  if (at == std::string::npos) at = bytes.find("Xing");
+  if (at == std::string::npos) throw std::runtime_error("no Info tag");
+  return at;
+}
+
+// Every click after `after_s` where the clean file has it, and the length
+// the clean file has (when `same_length`). The frames just after a hole
+// lose the bits they borrow from the frames before (Layer III's reservoir,
+// up to 511 bytes: 0.25 s at 16 kbit/s), so `after_s` leaves those out.
+void expect_clicks_kept(const TempDir& dir, const Encoded& e, const std::string& bad, const std::string& name,
+                        double after_s, bool same_length = true, std::size_t block = 4096) {
+  const std::string path = dir.file(name + ".mp3");
+  test::write_bytes(path, bad);
+  const auto clean = test::decode_all(e.clean_path);
+  const auto d = decode_watched(path, block);
+  if (same_length) {
+    EXPECT_EQ(d.samples.size(), clean.size()) << name;
+  }
+  const auto truth = onsets(clean, e.rate), got = onsets(d.samples, e.rate);
+  int compared = 0;
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    const double t = 0.25 + kClickEvery * double(k);
+    if (t < after_s || truth[k] < 0) continue;
+    ++compared;
+    EXPECT_NEAR(got[k], truth[k], 0.002 * e.rate) << name << ": click at " << t << " s";
+  }
+  EXPECT_GE(compared, 4) << name;
+}
+
+// After a hole the decoder gives the clean file's samples again, at the
+// same places, from a few frames on (the bit reservoir).
+void expect_samples_kept_after(const std::string& clean_path, const std::string& bad_path, std::int64_t from_sample,
+                               std::size_t block, const std::string& name) {
+  const auto clean = test::decode_all(clean_path);
+  const auto bad = decode_watched(bad_path, block).samples;
+  ASSERT_EQ(bad.size(), clean.size()) << name;
+  double worst = 0;
+  for (std::size_t i = std::size_t(from_sample); i < clean.size(); ++i)
+    worst = std::max(worst, double(std::abs(bad[i] - clean[i])));
+  EXPECT_LT(worst, 1e-4) << name << ": the samples after the hole are not the clean file's";
+}
+
+TEST(MpegDamage, AHoleWhereADecoderReadEndsKeepsTheTimeline) {
+  REQUIRE_FFMPEG();
+  TempDir dir;
+  // Music, and no Xing tag: no start trim, so a run's end is a multiple of
+  // 1152 samples, where a read of 1152 frames, or of 8192 at frame 576,
+  // ends; libmpg123 goes on past the hole in the same read.
+  const auto music = synth_track({.bpm = 120, .duration_s = 30, .seed = 1});
+  const std::string wav = dir.file("music.wav"), clean = dir.file("music.mp3");
+  test::sf_write_file(wav, music.samples, music.sample_rate, 1, SF_FORMAT_WAV | SF_FORMAT_PCM_16);
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-b:a 128k -write_xing 0", clean), "");
+  const std::string bytes = test::read_bytes(clean);
+  ASSERT_EQ(map_of(bytes)->start_trim, 0);
+  for (const std::int64_t frame : {576, 577, 512}) {
+    std::string bad = bytes;
+    bad.replace(frame_at(bad, frame), 3000, std::string(3000, '\0'));
+    const std::string path = dir.file("hole_at_" + std::to_string(frame) + ".mp3");
+    test::write_bytes(path, bad);
+    for (const std::size_t block : {std::size_t(1152), std::size_t(8192)})
+      expect_samples_kept_after(clean, path, (frame + 12) * 1152, block,
+                                path + " read by " + std::to_string(block));
+  }
+}
+
+TEST(MpegDamage, TheStartTrimIsLibmpg123s) {
+  REQUIRE_FFMPEG();
+  TempDir dir;
+  const Encoded e = encode(dir, "low", "-ar 8000 -b:a 16k", 8000);
+  EXPECT_EQ(map_of(e.bytes)->samples_per_frame, 576);
+  // An Info tag without a LAME extension: libmpg123 trims its own 529.
+  {
+    Encoded plain = e;
+    const std::size_t lame = info_at(plain.bytes) + 8 + 4 + 4 + 100 + 4;
+    plain.bytes.replace(lame, 36, std::string(36, '\0'));
+    plain.clean_path = dir.file("low_nolame_clean.mp3");
+    test::write_bytes(plain.clean_path, plain.bytes);
+    EXPECT_EQ(map_of(plain.bytes)->start_trim, 529);
+    std::string bad = plain.bytes;
+    bad.replace(bad.size() / 2, bad.size() / 20, std::string(bad.size() / 20, '\0'));
+    expect_clicks_kept(dir, plain, bad, "low_nolame", 7.0);
+  }
+  // A Xing tag that does not count the frames, with a LAME extension:
+  // libmpg123 trims nothing.
+  {
+    Encoded uncounted = e;
+    std::string& b = uncounted.bytes;
+    const std::size_t i = info_at(b);
+    b[i + 7] = char(b[i + 7] & ~1);
+    b.erase(i + 8, 4);
+    b.insert(i + 8 + 4 + 100 + 4 + 36, std::string(4, '\0'));  // the frame keeps its length
+    uncounted.clean_path = dir.file("low_nocount_clean.mp3");
+    test::write_bytes(uncounted.clean_path, b);
+    EXPECT_EQ(map_of(b)->start_trim, 0);
+    std::string bad = b;
+    bad.replace(bad.size() / 2, bad.size() / 20, std::string(bad.size() / 20, '\0'));
+    expect_clicks_kept(dir, uncounted, bad, "low_nocount", 7.0, false);
+  }
+}
+
+// A tag that counts more frames than the bytes could hold, or fewer than
+// were found: the holes go by their bytes. (libsndfile ends the file where
+// the count says, hole or not: the same file undamaged is the reference.)
+TEST(MpegDamage, AWrongFrameCountDoesNotMoveTheTimeline) {
+  REQUIRE_FFMPEG();
+  TempDir dir;
+  const Encoded e = encode(dir, "cbr", "-b:a 128k");
+  const std::int64_t frames = frames_in(*map_of(e.bytes));
+  for (const std::int64_t count : {frames * 5 / 4, frames * 9 / 10}) {
+    Encoded wrong = e;
+    const std::size_t i = info_at(wrong.bytes);
+    for (int k = 0; k < 4; ++k) wrong.bytes[i + 8 + std::size_t(k)] = char(std::uint32_t(count) >> (24 - 8 * k));
+    wrong.clean_path = dir.file("count_" + std::to_string(count) + "_clean.mp3");
+    test::write_bytes(wrong.clean_path, wrong.bytes);
+    std::string bad = wrong.bytes;
+    bad.replace(bad.size() / 2, bad.size() / 20, std::string(bad.size() / 20, '\0'));
+    expect_clicks_kept(dir, wrong, bad, "count_" + std::to_string(count), 6.8);
+  }
+}
+
+// Twenty frame headers zeroed, one frame each, between the clicks (every
+// 19.14 frames, from frame 9.57): 4 % lost, analysed whole.
+TEST(MpegDamage, ScatteredOneFrameHolesAreReadPast) {
+  REQUIRE_FFMPEG();
+  TempDir dir;
+  const Encoded e = encode(dir, "cbr", "-b:a 128k");
+  std::string bad = e.bytes;
+  const double frames_per_click = kClickEvery * kRate / 1152.0;
+  for (int k = 0; k < 20; ++k) {
+    const std::size_t at = frame_at(e.bytes, std::llround(frames_per_click * (k + 1)));
+    bad.replace(at, 4, std::string(4, '\0'));
+  }
+  expect_clicks_kept(dir, e, bad, "scattered", 0.0);
+}
+
+// Damage right after the tag frame: the tag still gives the start trim.
+TEST(MpegDamage, DamageRightAfterTheTagKeepsTheTimeline) {
+  REQUIRE_FFMPEG();
+  TempDir dir;
+  const Encoded e = encode(dir, "cbr", "-b:a 128k");
+  std::string bad = e.bytes;
+  const std::size_t after_tag = frame_at(bad, 0);
+  bad.replace(after_tag + 100, 2400, std::string(2400, '\0'));
+  expect_clicks_kept(dir, e, bad, "after_tag", 0.5);
+}
+
+// Layer II: libmpg123 reads no length tag there, so no map (the decoder's
+// old resync reads past its damage).
+TEST(MpegMap, LayerIIHasNone) {
+  REQUIRE_FFMPEG();
+  TempDir dir;
+  const std::string wav = dir.file("in.wav"), mp2 = dir.file("out.mp2");
+  test::sf_write_file(wav, clicks(), kRate, 1, SF_FORMAT_WAV | SF_FORMAT_PCM_16);
+  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a mp2 -b:a 128k", mp2), "");
+  EXPECT_FALSE(map_of(test::read_bytes(mp2)));
+}
 
 // What is not MPEG audio has no map.
 TEST(MpegMap, TextAndNoiseHaveNone) {

@@ -453,18 +453,7 @@ bool can_write_mp3() { return test::sf_can_write(SF_FORMAT_MPEG | SF_FORMAT_MPEG
 // 3 s of beeps as libsndfile (LAME) writes an MP3: a Xing/Info tag in the
 // first frame gives the exact length.
 std::string mp3_bytes(const TempDir& dir, int bitrate_mode = SF_BITRATE_MODE_VARIABLE) {
-  const std::string path = dir.file("clean.mp3");
-  SF_INFO info{};
-  info.samplerate = kRate;
-  info.channels = 1;
-  info.format = SF_FORMAT_MPEG | SF_FORMAT_MPEG_LAYER_III;
-  SNDFILE* f = sf_open(path.c_str(), SFM_WRITE, &info);
-  if (!f) throw std::runtime_error(path + ": " + sf_strerror(nullptr));
-  sf_command(f, SFC_SET_BITRATE_MODE, &bitrate_mode, sizeof bitrate_mode);
-  const auto x = beeps(3.0);
-  sf_writef_float(f, x.data(), sf_count_t(x.size()));
-  sf_close(f);
-  return test::read_bytes(path);
+  return test::write_mp3(dir.file("clean.mp3"), beeps(3.0), kRate, bitrate_mode);
 }
 
 // The tag renamed: libmpg123 then guesses the length from the file's size

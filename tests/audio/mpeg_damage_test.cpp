@@ -56,18 +56,7 @@ std::vector<long> onsets(const std::vector<float>& x, int rate = kRate) {
 
 // The clicks as libsndfile (LAME) writes an MP3, with its Xing/Info and LAME tags.
 std::string clicks_mp3(const TempDir& dir, int bitrate_mode) {
-  const std::string path = dir.file("clean.mp3");
-  SF_INFO info{};
-  info.samplerate = kRate;
-  info.channels = 1;
-  info.format = SF_FORMAT_MPEG | SF_FORMAT_MPEG_LAYER_III;
-  SNDFILE* f = sf_open(path.c_str(), SFM_WRITE, &info);
-  if (!f) throw std::runtime_error(path + ": " + sf_strerror(nullptr));
-  sf_command(f, SFC_SET_BITRATE_MODE, &bitrate_mode, sizeof bitrate_mode);
-  const auto x = clicks();
-  sf_writef_float(f, x.data(), sf_count_t(x.size()));
-  sf_close(f);
-  return test::read_bytes(path);
+  return test::write_mp3(dir.file("clean.mp3"), clicks(), kRate, bitrate_mode);
 }
 
 std::optional<detail::MpegMap> map_of(const std::string& bytes) {

@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdint>
 #include <fstream>
+#include <iterator>
 #include <numbers>
 #include <random>
 #include <span>
@@ -66,6 +67,22 @@ inline void sf_write_file(const std::string& path, std::span<const float> interl
   const sf_count_t done = sf_writef_float(f, interleaved.data(), frames);
   sf_close(f);
   if (done != frames) throw std::runtime_error(path + ": short write");
+}
+
+/// Mono samples as libsndfile (LAME) writes an MP3, with its Xing/Info and
+/// LAME tags (the exact length); `bitrate_mode` SF_BITRATE_MODE_*.
+inline std::string write_mp3(const std::string& path, std::span<const float> mono, int rate, int bitrate_mode) {
+  SF_INFO info{};
+  info.samplerate = rate;
+  info.channels = 1;
+  info.format = SF_FORMAT_MPEG | SF_FORMAT_MPEG_LAYER_III;
+  SNDFILE* f = sf_open(path.c_str(), SFM_WRITE, &info);
+  if (!f) throw std::runtime_error(path + ": " + sf_strerror(nullptr));
+  sf_command(f, SFC_SET_BITRATE_MODE, &bitrate_mode, sizeof bitrate_mode);
+  sf_writef_float(f, mono.data(), sf_count_t(mono.size()));
+  sf_close(f);
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
 /// Every frame robodance's Decoder reads from `path`, interleaved; its Info

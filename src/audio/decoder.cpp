@@ -103,14 +103,7 @@ auto look_at_regular_file(const std::string& path, Look look) -> std::optional<d
   std::optional<decltype(look(detail::ReadAt{}, 0))> result;
   if (::fstat(fd, &sb) == 0 && S_ISREG(sb.st_mode)) {
     const detail::ReadAt read_at = [fd](std::uint64_t offset, std::span<std::uint8_t> out) {
-      std::size_t done = 0;
-      while (done < out.size()) {
-        const ssize_t n = ::pread(fd, out.data() + done, out.size() - done, off_t(offset + done));
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) break;
-        done += std::size_t(n);
-      }
-      return done;
+      return detail::pread_all(fd, offset, out);
     };
     result = look(read_at, std::uint64_t(sb.st_size));
   }
@@ -428,9 +421,7 @@ struct Decoder::Impl {
             got = *end - position;
             leave = true;
           }
-        const std::int64_t garbage = mpeg ? silence_garbage(out, std::size_t(got)) : 0;
-        position += got;
-        decoded += got - garbage;
+        hand_out(out, got);
         retries = 0;
         if (leave) leave_file_for_runs();
         if (got > 0) return static_cast<std::size_t>(got);
@@ -498,16 +489,9 @@ struct Decoder::Impl {
   // its frames, after silence for what lies between.
   std::size_t read_runs(float* out, std::size_t frames) {
     if (view) {
-      sf_count_t got = 0;
-      {
-        detail::QuietStderr quiet(mpg123_said);
-        got = sf_readf_float(view->file(), out, sf_count_t(std::min<std::int64_t>(std::int64_t(frames), view_left)));
-      }
-      take_mpg123_lines();
+      const sf_count_t got = read_mpeg(view->file(), out, std::size_t(std::min<std::int64_t>(std::int64_t(frames), view_left)));
       if (got > 0) {
-        const std::int64_t garbage = silence_garbage(out, std::size_t(got));
-        position += got;
-        decoded += got - garbage;
+        hand_out(out, got);
         view_left -= got;
         return std::size_t(got);
       }
@@ -563,13 +547,26 @@ struct Decoder::Impl {
 
   sf_count_t read_file(float* out, std::size_t frames) {
     if (!mpeg) return sf_readf_float(file, out, static_cast<sf_count_t>(frames));
+    return read_mpeg(file, out, frames);
+  }
+
+  // libmpg123's complaints caught as it decodes (the file, or a run's view).
+  sf_count_t read_mpeg(SNDFILE* from, float* out, std::size_t frames) {
     sf_count_t got = 0;
     {
       detail::QuietStderr quiet(mpg123_said);
-      got = sf_readf_float(file, out, static_cast<sf_count_t>(frames));
+      got = sf_readf_float(from, out, static_cast<sf_count_t>(frames));
     }
     take_mpg123_lines();
     return got;
+  }
+
+  // Counts `got` decoded frames in out as handed out, an MP3's garbage
+  // silenced (and not counted as decoded).
+  void hand_out(float* out, sf_count_t got) {
+    const std::int64_t garbage = mpeg ? silence_garbage(out, std::size_t(got)) : 0;
+    position += got;
+    decoded += got - garbage;
   }
 
   // What libmpg123 wrote while decoding: its complaints are the only sign of

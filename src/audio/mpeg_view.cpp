@@ -4,8 +4,9 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
+#include <array>
 #include <cstring>
+#include <span>
 
 #include "quiet_stderr.hpp"
 
@@ -15,9 +16,9 @@ namespace {
 // offset of frame k of a run is found by walking k headers from its start.
 std::uint64_t frame_offset(int fd, std::uint64_t at, std::uint64_t end, std::int64_t k) {
   for (; k > 0 && at + 4 <= end; --k) {
-    std::uint8_t b[4];
-    if (::pread(fd, b, 4, off_t(at)) != 4) return end;
-    const std::uint64_t n = mpeg_frame_bytes(b);
+    std::array<std::uint8_t, 4> b{};
+    if (pread_all(fd, at, b) != b.size()) return end;
+    const std::uint64_t n = mpeg_frame_bytes(b.data());
     if (n == 0) return end;
     at += n;
   }
@@ -70,14 +71,12 @@ sf_count_t MpegView::read(void* out, sf_count_t count, void* self) {
     done += n;
     v->at_ += n;
   }
-  while (done < count && v->at_ < length(self)) {
+  if (done < count && v->at_ < length(self)) {
     const std::uint64_t from = v->begin_ + std::uint64_t(v->at_ - prefix);
     const std::size_t want = std::size_t(std::min<std::uint64_t>(std::uint64_t(count - done), v->end_ - from));
-    const ssize_t n = ::pread(v->fd_, dst + done, want, off_t(from));
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;
-    done += n;
-    v->at_ += n;
+    const std::size_t n = pread_all(v->fd_, from, std::span(dst + done, want));
+    done += sf_count_t(n);
+    v->at_ += sf_count_t(n);
   }
   return done;
 }

@@ -17,6 +17,10 @@ namespace robodance::audio::detail {
 /// many it read (fewer only at the end of the file).
 using ReadAt = std::function<std::size_t(std::uint64_t offset, std::span<std::uint8_t> out)>;
 
+/// A ReadAt on an open descriptor: pread until out is full, the end of the
+/// file or an error (EINTR retried).
+std::size_t pread_all(int fd, std::uint64_t offset, std::span<std::uint8_t> out);
+
 /// What is wrong with the chunk layout of a RIFF/WAVE file of `file_size`
 /// bytes; nullopt when it is not RIFF/WAVE or nothing is wrong. Only sizes
 /// that cannot be true of any file are faults: a LIST entry that runs past

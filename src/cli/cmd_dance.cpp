@@ -18,6 +18,7 @@
 #include "robodance/error.hpp"
 #include "robodance/util/warning.hpp"
 #include "robodance/util/atomic_file.hpp"
+#include "robodance/util/extension.hpp"
 #include "robodance/learn/qlearning.hpp"
 #include "robodance/learn/qtable.hpp"
 #include "robodance/robot/kinematic_backend.hpp"
@@ -152,8 +153,7 @@ std::string summary(const learn::LearningResult& r, const Track& t) {
 // --save-q was given: beside the choreography, dance.json -> dance.q.json.
 std::string learned_table_path(const std::string& out) {
   std::filesystem::path p(out);
-  const std::string ext = p.extension().string();
-  if (ext.size() == 5 && has_extension(ext, ".json")) p.replace_extension();
+  if (util::has_extension(p.extension().string(), ".json")) p.replace_extension();
   return p.string() + ".q.json";
 }
 

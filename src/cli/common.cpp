@@ -108,13 +108,6 @@ std::string csv_field(const std::string& field) {
   return quoted + "\"";
 }
 
-bool has_extension(const std::string& path, std::string_view ext) {
-  if (path.size() < ext.size()) return false;
-  return std::equal(ext.begin(), ext.end(), path.end() - std::ptrdiff_t(ext.size()), [](char a, char b) {
-    return std::tolower(static_cast<unsigned char>(a)) == std::tolower(static_cast<unsigned char>(b));
-  });
-}
-
 void check_outputs(const std::vector<std::string>& inputs, const std::vector<std::string>& outputs) {
   for (const std::string& out : outputs)
     if (!out.empty() && out != "-") util::check_writable(out);

@@ -7,7 +7,6 @@
 #include <cstdint>
 #include <functional>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "robodance/error.hpp"
@@ -58,9 +57,6 @@ struct UsageError : Error {
 /// A CSV field as RFC 4180 has it: quoted when it holds a comma, a double
 /// quote, CR or LF, with its quotes doubled; as it is otherwise.
 std::string csv_field(const std::string& field);
-
-/// Whether `path` ends in `ext` (".csv"), whatever the case: Q.CSV is CSV.
-bool has_extension(const std::string& path, std::string_view ext);
 
 /// Before any work starts: every output can be written there
 /// (util::check_writable) and none is an input or another output

@@ -1,7 +1,6 @@
 #include "robodance/learn/qtable.hpp"
 
 #include <algorithm>
-#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -11,6 +10,7 @@
 #include "robodance/error.hpp"
 #include "robodance/util/atomic_file.hpp"
 #include "robodance/util/check.hpp"
+#include "robodance/util/extension.hpp"
 #include "robodance/util/fixed.hpp"
 #include "robodance/util/read_file.hpp"
 
@@ -336,12 +336,7 @@ QTable parse_csv(const std::string& text, const std::string& path) {
 
 namespace {
 // Whatever the case: Q.CSV, from a system that names files so, is CSV.
-bool is_csv(const std::string& path) {
-  if (path.size() < 4) return false;
-  std::string ext = path.substr(path.size() - 4);
-  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return ext == ".csv";
-}
+bool is_csv(const std::string& path) { return util::has_extension(path, ".csv"); }
 }  // namespace
 
 void save_qtable(const QTable& table, const std::string& path) {

@@ -102,16 +102,22 @@ TEST(AvDecoder, AlacInM4aIsLossless) {
   EXPECT_EQ(d.damaged_packets(), 0);
 }
 
+// stereo_signal() as FFmpeg's AAC encoder writes it in an M4A at `m4a`.
+std::string aac_m4a(const TempDir& dir, const std::string& m4a) {
+  const std::string wav = dir.file("in.wav");
+  write_wav(wav, stereo_signal(), kRate, 2, true);
+  return test::ffmpeg_convert(wav, "-c:a aac -b:a 192k", m4a);
+}
+
 // The encoder's 1024 (or 2112) priming samples are trimmed by the container's
 // edit list, and the padding of its last frame by the stated length: as many
 // frames come out as went in, and the clicks come out where they went in.
 TEST(AvDecoder, AacInM4aKeepsLengthAndTiming) {
   REQUIRE_FFMPEG();
   TempDir dir;
-  const std::string wav = dir.file("in.wav"), m4a = dir.file("out.m4a");
+  const std::string m4a = dir.file("out.m4a");
   const auto written = stereo_signal();
-  write_wav(wav, written, kRate, 2, true);
-  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a aac -b:a 192k", m4a), "");
+  ASSERT_EQ(aac_m4a(dir, m4a), "");
 
   AvDecoder d(m4a, "song.m4a");
   EXPECT_EQ(d.sample_rate(), kRate);
@@ -139,10 +145,9 @@ TEST(AvDecoder, AacInM4aKeepsLengthAndTiming) {
 TEST(AvDecoder, AStatedLengthShortByMoreThanAFrameCutsNothing) {
   REQUIRE_FFMPEG();
   TempDir dir;
-  const std::string wav = dir.file("in.wav"), m4a = dir.file("out.m4a");
+  const std::string m4a = dir.file("out.m4a");
   const auto written = stereo_signal();
-  write_wav(wav, written, kRate, 2, true);
-  ASSERT_EQ(test::ffmpeg_convert(wav, "-c:a aac -b:a 192k", m4a), "");
+  ASSERT_EQ(aac_m4a(dir, m4a), "");
   std::string bytes = read_bytes(m4a);
   // mdhd: size, 'mdhd', version 0 and flags, two dates, time scale, duration.
   const std::size_t at = bytes.find("mdhd");
